@@ -1,0 +1,46 @@
+/*
+ * rins_sil.h — batch entry point for software-in-the-loop runs: steps the
+ * navigation core over arrays of samples in one call (no per-sample call
+ * overhead from Python), writing the solution every `output_every` steps.
+ *
+ * Chunked use is seamless: outputs are taken when the core's own step count
+ * is a multiple of output_every, so consecutive calls on consecutive chunks
+ * give the same outputs as one call on the whole.
+ */
+#ifndef RINS_SIL_H
+#define RINS_SIL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "rins/rins_nav.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Per-call tally of what the steps returned. */
+typedef struct {
+    uint64_t steps;                /**< steps taken in this call */
+    uint64_t samples_rejected;     /**< steps that returned RINS_ERR_SAMPLE_* */
+    uint64_t encoder_rejected;     /**< steps that returned RINS_ERR_ENCODER_NOT_FINITE */
+    uint64_t outputs;              /**< solutions written */
+} rins_sil_tally_t;
+
+/**
+ * Steps *nav over n_samples samples.  gyro_counts and accel_counts are
+ * n_samples x 3 row-major arrays of raw counts, encoder_angle_rad has
+ * n_samples entries.  After each step whose step count is a multiple of
+ * output_every (>= 1), the solution is written to outputs[j++] while
+ * j < max_outputs.  Returns RINS_OK, or RINS_ERR_NULL_ARGUMENT /
+ * RINS_ERR_NOT_INITIALISED / RINS_ERR_STEP (output_every == 0) without stepping.
+ */
+int rins_sil_run(rins_nav_t *nav, const double *gyro_counts, const double *accel_counts,
+                 const double *encoder_angle_rad, size_t n_samples, size_t output_every,
+                 rins_solution_t *outputs, size_t max_outputs, rins_sil_tally_t *tally);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* RINS_SIL_H */

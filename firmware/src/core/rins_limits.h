@@ -1,0 +1,36 @@
+/*
+ * rins_limits.h — accepted ranges of the configuration fields (private to the core).
+ *
+ * The words for each range, returned to users by rins_status_range(), are in
+ * rins_status.c next to the field names; keep the two in step (the Python
+ * tests probe both sides of every limit).
+ */
+#ifndef RINS_LIMITS_H
+#define RINS_LIMITS_H
+
+#define RINS_LIMIT_PI 3.14159265358979323846
+#define RINS_LIMIT_HALF_PI (0.5 * RINS_LIMIT_PI)
+#define RINS_LIMIT_TWO_PI (2.0 * RINS_LIMIT_PI)
+#define RINS_LIMIT_DEG (RINS_LIMIT_PI / 180.0)
+
+#define RINS_LIMIT_STEP_MIN_S 1.0e-4
+#define RINS_LIMIT_STEP_MAX_S 1.0
+/* 89.9 deg keeps tan(L) and 1 / cos(L) of the ENU mechanisation finite and
+ * well conditioned; polar navigation needs a wander-azimuth frame. */
+#define RINS_LIMIT_LATITUDE_RAD (89.9 * RINS_LIMIT_DEG)
+#define RINS_LIMIT_LONGITUDE_RAD RINS_LIMIT_TWO_PI
+#define RINS_LIMIT_HEIGHT_MIN_M (-12000.0)
+#define RINS_LIMIT_HEIGHT_MAX_M 100000.0
+#define RINS_LIMIT_SPEED_M_S 2000.0
+#define RINS_LIMIT_ENCODER_ANGLE_RAD RINS_LIMIT_TWO_PI
+
+#define RINS_LIMIT_LSB_MAX 1.0
+#define RINS_LIMIT_SCALE_FACTOR 0.1
+#define RINS_LIMIT_MISALIGNMENT_RAD 0.1
+#define RINS_LIMIT_GYRO_BIAS 1.0    /* rad/s */
+#define RINS_LIMIT_ACCEL_BIAS 100.0 /* m/s^2 */
+
+/* A raw count beyond +-2^31 cannot come from an int32 sensor word. */
+#define RINS_LIMIT_COUNT 2147483648.0
+
+#endif /* RINS_LIMITS_H */

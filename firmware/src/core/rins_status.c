@@ -1,0 +1,80 @@
+/*
+ * rins_status.c — names and accepted ranges of the configuration fields.
+ * The numbers behind the words are in rins_limits.h.
+ */
+#include "rins/rins_status.h"
+
+#include <stddef.h>
+
+typedef struct {
+    int status;
+    const char *field;
+    const char *range;
+} status_text_t;
+
+static const status_text_t status_texts[] = {
+    {RINS_OK, "ok", ""},
+    {RINS_ERR_NULL_ARGUMENT, "argument", "a non-NULL pointer"},
+    {RINS_ERR_STEP, "step_s", "[1e-4, 1] s"},
+    {RINS_ERR_LATITUDE, "latitude_rad", "[-89.9, 89.9] deg, in rad"},
+    {RINS_ERR_LONGITUDE, "longitude_rad", "[-360, 360] deg, in rad"},
+    {RINS_ERR_HEIGHT, "height_m", "[-12000, 100000] m"},
+    {RINS_ERR_VELOCITY, "velocity_enu_mps", "[-2000, 2000] m/s per component"},
+    {RINS_ERR_ROLL, "roll_rad", "[-180, 180] deg, in rad"},
+    {RINS_ERR_PITCH, "pitch_rad", "[-90, 90] deg, in rad"},
+    {RINS_ERR_YAW, "yaw_rad", "[-360, 360] deg, in rad"},
+    {RINS_ERR_ENCODER_ANGLE, "encoder_angle_rad", "[-360, 360] deg, in rad"},
+    {RINS_ERR_ENCODER_DELAY, "encoder_delay_s", "(-step_s, step_s) s"},
+    {RINS_ERR_VERTICAL_MODE, "vertical_mode", "0 (hold) or 1 (free)"},
+    {RINS_ERR_GYRO_ALPHA, "gyro.alpha_rad", "[-90, 90] deg, in rad"},
+    {RINS_ERR_GYRO_BETA, "gyro.beta_rad", "[-360, 360] deg, in rad"},
+    {RINS_ERR_GYRO_MODEL, "gyro.model", "0 (physical) or 1 (paper Eq. 5)"},
+    {RINS_ERR_GYRO_LSB, "gyro.lsb", "(0, 1] rad per count"},
+    {RINS_ERR_GYRO_SCALE_FACTOR, "gyro.scale_factor_error", "[-0.1, 0.1] (i.e. +-100000 ppm)"},
+    {RINS_ERR_GYRO_MISALIGNMENT, "gyro.misalignment_rad", "[-0.1, 0.1] rad off the diagonal, 0 on it"},
+    {RINS_ERR_GYRO_BIAS, "gyro.bias", "[-1, 1] rad/s"},
+    {RINS_ERR_GYRO_SINGULAR, "gyro.installation",
+     "condition number kappa_2 of the installation matrix <= 100 (axes not near-coplanar)"},
+    {RINS_ERR_ACCEL_ALPHA, "accel.alpha_rad", "[-90, 90] deg, in rad"},
+    {RINS_ERR_ACCEL_BETA, "accel.beta_rad", "[-360, 360] deg, in rad"},
+    {RINS_ERR_ACCEL_MODEL, "accel.model", "0 (physical) or 1 (paper Eq. 5)"},
+    {RINS_ERR_ACCEL_LSB, "accel.lsb", "(0, 1] m/s per count"},
+    {RINS_ERR_ACCEL_SCALE_FACTOR, "accel.scale_factor_error", "[-0.1, 0.1] (i.e. +-100000 ppm)"},
+    {RINS_ERR_ACCEL_MISALIGNMENT, "accel.misalignment_rad", "[-0.1, 0.1] rad off the diagonal, 0 on it"},
+    {RINS_ERR_ACCEL_BIAS, "accel.bias", "[-100, 100] m/s^2"},
+    {RINS_ERR_ACCEL_SINGULAR, "accel.installation",
+     "condition number kappa_2 of the installation matrix <= 100 (axes not near-coplanar)"},
+    {RINS_ERR_SAMPLE_NOT_FINITE, "imu sample: a count is NaN or infinite", ""},
+    {RINS_ERR_SAMPLE_OUT_OF_RANGE, "imu sample: a count is beyond +-2^31", ""},
+    {RINS_ERR_ENCODER_NOT_FINITE, "encoder angle is NaN or infinite", ""},
+    {RINS_ERR_NOT_INITIALISED, "navigation not initialised", ""},
+    {RINS_ERR_ROTATION_SCHEME, "rotation.scheme", "0 (none), 1 (continuous), 2 (reversing), 3 (positions)"},
+    {RINS_ERR_ROTATION_RATE, "rotation.rate_rad_s", "(0, 10] rad/s in magnitude"},
+    {RINS_ERR_ROTATION_ACCELERATION, "rotation.acceleration_rad_s2", "(0, 100] rad/s^2"},
+    {RINS_ERR_ROTATION_TURNS, "rotation.turns_per_reversal", "[1, 1000]"},
+    {RINS_ERR_ROTATION_POSITIONS, "rotation.positions_rad", "1..8 positions in [-360, 360] deg, in rad"},
+    {RINS_ERR_ROTATION_DWELL, "rotation.dwell_s", "[0, 86400] s"},
+};
+
+static const status_text_t *find(int status)
+{
+    size_t i;
+    for (i = 0; i < sizeof status_texts / sizeof status_texts[0]; ++i) {
+        if (status_texts[i].status == status) {
+            return &status_texts[i];
+        }
+    }
+    return NULL;
+}
+
+const char *rins_status_field(int status)
+{
+    const status_text_t *t = find(status);
+    return (t != NULL) ? t->field : "unknown status";
+}
+
+const char *rins_status_range(int status)
+{
+    const status_text_t *t = find(status);
+    return (t != NULL) ? t->range : "";
+}

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# mcu-report.sh DIR — prints code size and static RAM of the Cortex-M7 build
+# of the navigation core, and fails if
+#   - a core object has .data or .bss (the core must have no mutable globals), or
+#   - the linked image pulls in newlib's stdio (printf and friends).
+set -euo pipefail
+dir=$1
+size=arm-none-eabi-size
+echo "mcu: Cortex-M7 (fpv5-d16, hard float, -Os) build of the navigation core"
+printf '%-28s %8s %8s %8s\n' object text data bss
+fail=0
+total_text=0
+for o in "$dir"/*.o; do
+    read -r text data bss _ < <($size "$o" | awk 'NR==2 {print $1, $2, $3}')
+    printf '%-28s %8d %8d %8d\n' "$(basename "$o")" "$text" "$data" "$bss"
+    total_text=$((total_text + text))
+    if [ "$data" != 0 ] || [ "$bss" != 0 ]; then
+        echo "mcu: FAIL: $(basename "$o") has mutable static data (data=$data bss=$bss)" >&2
+        fail=1
+    fi
+done
+echo "mcu_core_text_bytes=$total_text"
+read -r text data bss _ < <($size "$dir/rins-core-m7.elf" | awk 'NR==2 {print $1, $2, $3}')
+echo "mcu_image_text_bytes=$text (core + libm + startup)"
+nav_bytes=$((16#$(arm-none-eabi-nm -S "$dir/rins-core-m7.elf" | awk '$4 == "navigation" {print $2}')))
+echo "mcu_image_static_ram_bytes=$((data + bss)) (data=$data bss=$bss: the application's rins_nav_t is $nav_bytes, the rest newlib's libm errno/reent)"
+if arm-none-eabi-nm "$dir/rins-core-m7.elf" | grep -E ' (T|t) _?(printf|fprintf|vfprintf|_vfprintf_r|puts|fwrite|_svfprintf_r|iprintf)$'; then
+    echo "mcu: FAIL: newlib stdio is linked in" >&2
+    fail=1
+else
+    echo "mcu: no newlib stdio in the image"
+fi
+exit $fail
