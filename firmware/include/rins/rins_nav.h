@@ -151,6 +151,10 @@ int rins_nav_init(rins_nav_t *nav, const rins_nav_config_t *config);
  */
 int rins_nav_step(rins_nav_t *nav, const rins_imu_sample_t *sample);
 
+/** Axis index (0..2) of the field named by the last failed rins_nav_init(),
+ *  or -1 when the field is not per axis (or init succeeded). */
+int rins_nav_config_error_index(const rins_nav_t *nav);
+
 /** Writes the solution after the last step into *solution. */
 void rins_nav_get_solution(const rins_nav_t *nav, rins_solution_t *solution);
 

@@ -392,6 +392,11 @@ void rins_nav_get_solution(const rins_nav_t *nav, rins_solution_t *solution)
     solution->encoder_rejected = nav->encoder_rejected;
 }
 
+int rins_nav_config_error_index(const rins_nav_t *nav)
+{
+    return (nav != NULL) ? nav->config_error_index : -1;
+}
+
 uint32_t rins_nav_sizeof_config(void)
 {
     return (uint32_t)sizeof(rins_nav_config_t);

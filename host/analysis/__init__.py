@@ -1,0 +1,1 @@
+"""rins.analysis."""

@@ -1,0 +1,181 @@
+"""Software-in-the-loop: the simulator streams counts into the navigation core
+(the shared library), and the errors against the truth are kept at the
+output rate.  Memory is bounded by the chunk size whatever the duration.
+
+The simulator runs in a second thread one chunk ahead of the core (numpy and
+the ctypes call both release the GIL), so a run costs about the larger of
+the two, not their sum.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from . import core
+from .sim import earth
+from .sim.rotations import attitude_error_n, dcm_b_s, quat_to_dcm
+from .sim.scenario import Scenario, TriadConfig
+from .sim.simulation import SimChunk, Simulation
+
+
+def _triad_config(triad: TriadConfig, calibration: str) -> core.TriadConfig:
+    c = core.TriadConfig()
+    for i in range(3):
+        c.alpha_rad[i] = triad.alpha_rad[i]
+        c.beta_rad[i] = triad.beta_rad[i]
+        c.lsb[i] = triad.lsb
+    c.model = core.INSTALLATION_PHYSICAL if triad.model == "physical" else core.INSTALLATION_PAPER_EQ5
+    if calibration == "perfect":
+        for i in range(3):
+            c.scale_factor_error[i] = triad.scale_factor[i]
+            c.bias[i] = triad.bias[i]
+            for j in range(3):
+                c.misalignment_rad[i][j] = triad.misalignment_rad[i][j]
+    return c
+
+
+def nav_config(scenario: Scenario, initial_encoder_rad: float) -> core.NavConfig:
+    """The firmware's configuration for a scenario: the installation and lsb
+    it was built with, the calibration it knows ("none": the errors are
+    unknown to it, as residual errors are), the initial state (the paper's
+    case starts from the true position, velocity and attitude) and the
+    encoder reading at the start."""
+    cfg = core.NavConfig()
+    s = scenario
+    cfg.step_s = s.step_s
+    cfg.gyro = _triad_config(s.gyro, s.navigation.calibration)
+    cfg.accel = _triad_config(s.accel, s.navigation.calibration)
+    i = s.initial
+    cfg.latitude_rad = i.latitude_rad
+    cfg.longitude_rad = i.longitude_rad
+    cfg.height_m = i.height_m
+    if s.trajectory.kind == "ship":
+        import math
+
+        t = s.trajectory
+        cfg.velocity_enu_mps[0] = t.speed_mps * math.sin(t.course_rad)
+        cfg.velocity_enu_mps[1] = t.speed_mps * math.cos(t.course_rad)
+        cfg.velocity_enu_mps[2] = t.heave_amplitude_m * 2 * math.pi / t.heave_period_s
+    cfg.roll_rad = i.roll_rad
+    cfg.pitch_rad = i.pitch_rad
+    cfg.yaw_rad = i.yaw_rad
+    cfg.encoder_angle_rad = initial_encoder_rad
+    cfg.encoder_delay_s = s.turntable.encoder_delay_s
+    cfg.vertical_mode = core.VERTICAL_HOLD if s.navigation.vertical == "hold" else core.VERTICAL_FREE
+    return cfg
+
+
+@dataclass
+class SilResult:
+    """Navigation errors against the truth at the output instants (SI)."""
+
+    scenario: Scenario
+    time_s: np.ndarray
+    position_error_enu_m: np.ndarray  # (n, 3)
+    velocity_error_enu_mps: np.ndarray  # (n, 3)
+    attitude_error_n_rad: np.ndarray  # (n, 3) vehicle attitude error (phi, ENU)
+    imu_attitude_error_n_rad: np.ndarray  # (n, 3) s-frame attitude error
+    solutions: np.ndarray  # structured, core.SOLUTION_DTYPE
+    samples_rejected: int
+    encoder_rejected: int
+    saturated_samples: int
+
+    def max_abs(self) -> dict[str, float]:
+        """The table entries: max |error| over the run, SI."""
+        return {
+            "dVe_max_mps": float(np.max(np.abs(self.velocity_error_enu_mps[:, 0]), initial=0.0)),
+            "dVn_max_mps": float(np.max(np.abs(self.velocity_error_enu_mps[:, 1]), initial=0.0)),
+            "dPe_max_m": float(np.max(np.abs(self.position_error_enu_m[:, 0]), initial=0.0)),
+            "dPn_max_m": float(np.max(np.abs(self.position_error_enu_m[:, 1]), initial=0.0)),
+        }
+
+
+def chunk_errors(chunk: SimChunk, solutions: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Errors of the solutions taken in one chunk against its truth."""
+    tr = chunk.truth
+    pos = earth.position_error_m(
+        solutions["latitude_rad"], solutions["longitude_rad"], solutions["height_m"],
+        tr.latitude_rad, tr.longitude_rad, tr.height_m,
+    )
+    vel = solutions["velocity_enu_mps"] - tr.velocity_enu
+    c_b_n_est = quat_to_dcm(solutions["q_b_n"])
+    att = attitude_error_n(c_b_n_est, tr.c_b_n)
+    c_s_n_true = tr.c_b_n @ np.swapaxes(dcm_b_s(chunk.theta_rad), -1, -2)
+    imu_att = attitude_error_n(quat_to_dcm(solutions["q_s_n"]), c_s_n_true)
+    return pos, vel, att, imu_att
+
+
+def run_sil(
+    scenario: Scenario,
+    chunk_steps: int = 50_000,
+    progress: Callable[[int], None] | None = None,
+    on_chunk: Callable[[SimChunk, np.ndarray], None] | None = None,
+) -> SilResult:
+    """Runs the scenario through the navigation core; progress(n) is called
+    with the number of steps done after each chunk."""
+    sim = Simulation(scenario, chunk_steps=chunk_steps)
+    nav = core.Navigator(nav_config(scenario, sim.initial_encoder_rad))
+    chunks: queue.Queue = queue.Queue(maxsize=2)
+    failure: list[BaseException] = []
+
+    def produce() -> None:
+        try:
+            for chunk in sim:
+                chunks.put(chunk)
+        except BaseException as exc:  # re-raised in the consumer
+            failure.append(exc)
+        finally:
+            chunks.put(None)
+
+    producer = threading.Thread(target=produce, name="rins-sim", daemon=True)
+    producer.start()
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("t", "pos", "vel", "att", "imu", "sol")}
+    rejected = 0
+    encoder_rejected = 0
+    while True:
+        chunk = chunks.get()
+        if chunk is None:
+            break
+        result = nav.run(chunk.gyro_counts, chunk.accel_counts, chunk.encoder_rad, sim.output_every)
+        rejected += result.samples_rejected
+        encoder_rejected += result.encoder_rejected
+        sol = result.solutions
+        if sol.shape[0] != chunk.output_steps.shape[0]:
+            raise RuntimeError("core outputs and truth instants are out of step")
+        pos, vel, att, imu = chunk_errors(chunk, sol)
+        parts["t"].append(chunk.output_steps * scenario.step_s)
+        parts["pos"].append(pos)
+        parts["vel"].append(vel)
+        parts["att"].append(att)
+        parts["imu"].append(imu)
+        parts["sol"].append(sol)
+        if on_chunk is not None:
+            on_chunk(chunk, sol)
+        if progress is not None:
+            progress(chunk.n)
+    producer.join()
+    if failure:
+        raise failure[0]
+
+    def cat(key: str, width: int | None = 3) -> np.ndarray:
+        if parts[key]:
+            return np.concatenate(parts[key])
+        return np.zeros((0, width)) if width else np.zeros(0)
+
+    return SilResult(
+        scenario=scenario,
+        time_s=cat("t", None),
+        position_error_enu_m=cat("pos"),
+        velocity_error_enu_mps=cat("vel"),
+        attitude_error_n_rad=cat("att"),
+        imu_attitude_error_n_rad=cat("imu"),
+        solutions=np.concatenate(parts["sol"]) if parts["sol"] else np.zeros(0, core.SOLUTION_DTYPE),
+        samples_rejected=rejected,
+        encoder_rejected=encoder_rejected,
+        saturated_samples=sim.gyro.state.saturated + sim.accel.state.saturated,
+    )

@@ -1,0 +1,513 @@
+"""Scenarios: TOML files under scenarios/, one per case, validated field by field.
+
+A scenario names the truth trajectory, the turntable scheme and encoder, the
+two sensor triads (installation angles and error model) and what the
+navigation firmware is told.  Every dimensional value carries its unit
+("0.01 deg/h", "2 mGal"); everything is converted to SI here.  A file may
+start from another with `base = "other.toml"` and override what it needs.
+
+Loading stops at the first problem with one `ScenarioError` that names the
+file, the key and what is allowed, e.g.
+
+    scenarios/x.toml: gyro.bias: '5 mGal': mGal is a unit of acceleration,
+    not rate (units: rad/s, deg/s, deg/h, rad/h, arcsec/s)
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from . import units
+
+# ------------------------------------------------------------------ results
+
+
+@dataclass(frozen=True)
+class InitialState:
+    latitude_rad: float = 30.0 * units.DEG
+    longitude_rad: float = 110.0 * units.DEG
+    height_m: float = 0.0
+    roll_rad: float = 5.0 * units.DEG
+    pitch_rad: float = 0.0
+    yaw_rad: float = 5.0 * units.DEG
+
+
+@dataclass(frozen=True)
+class TrajectoryConfig:
+    """Truth motion of the vehicle: at rest, or a ship under way (constant
+    speed and course, sinusoidal roll, pitch, yaw and heave)."""
+
+    kind: str = "stationary"
+    speed_mps: float = 0.0
+    course_rad: float = 0.0
+    roll_amplitude_rad: float = 0.0
+    roll_period_s: float = 10.0
+    pitch_amplitude_rad: float = 0.0
+    pitch_period_s: float = 8.0
+    yaw_amplitude_rad: float = 0.0
+    yaw_period_s: float = 20.0
+    heave_amplitude_m: float = 0.0
+    heave_period_s: float = 9.0
+
+
+@dataclass(frozen=True)
+class TurntableConfig:
+    """Rotation about the vehicle's yaw axis and the encoder that measures it."""
+
+    scheme: str = "none"  # none | continuous | reversing | positions
+    rate_rad_s: float = 6.0 * units.DEG
+    acceleration_rad_s2: float = 10.0 * units.DEG
+    turns_per_reversal: int = 1
+    positions_rad: tuple[float, ...] = (0.0, math.pi)
+    dwell_s: float = 300.0
+    encoder_bias_rad: float = 0.0
+    encoder_noise_rad: float = 0.0
+    encoder_resolution_rad: float = 0.0
+    encoder_delay_s: float = 0.0
+
+
+ORTHOGONAL_ALPHA_RAD = (0.0, 90.0 * units.DEG, 0.0)
+ORTHOGONAL_BETA_RAD = (0.0, 0.0, 90.0 * units.DEG)
+
+
+@dataclass(frozen=True)
+class TriadConfig:
+    """One sensor triad: installation (paper's alpha, beta; Eq. 5) and its
+    error model (Eq. 1 per sensor axis), all SI.  Rates are rad/s for gyros
+    and m/s^2 for accelerometers; lsb is rad or m/s per count."""
+
+    alpha_rad: tuple[float, float, float] = ORTHOGONAL_ALPHA_RAD
+    beta_rad: tuple[float, float, float] = ORTHOGONAL_BETA_RAD
+    model: str = "physical"  # physical | paper
+    bias: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    scale_factor: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    misalignment_rad: tuple[tuple[float, float, float], ...] = ((0.0,) * 3,) * 3
+    noise: tuple[float, float, float] = (0.0, 0.0, 0.0)  # sigma of the white rate error at the sample rate
+    random_walk: tuple[float, float, float] = (0.0, 0.0, 0.0)  # ARW rad/sqrt(s) or VRW m/s/sqrt(s)
+    bias_instability: tuple[float, float, float] = (0.0, 0.0, 0.0)  # Gauss-Markov sigma
+    correlation_time_s: float = 3600.0
+    lsb: float = 1e-10
+
+    @property
+    def orthogonal(self) -> bool:
+        return self.alpha_rad == ORTHOGONAL_ALPHA_RAD and self.beta_rad == ORTHOGONAL_BETA_RAD
+
+
+@dataclass(frozen=True)
+class NavigationConfig:
+    """What the firmware is told and how it reports."""
+
+    vertical: str = "hold"  # hold | free
+    calibration: str = "none"  # none: errors unknown to the firmware | perfect: it knows them exactly
+    output_rate_hz: float = 1.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str = "unnamed"
+    description: str = ""
+    path: str = ""
+    duration_s: float = 3600.0
+    rate_hz: float = 100.0
+    seed: int = 1
+    initial: InitialState = field(default_factory=InitialState)
+    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
+    turntable: TurntableConfig = field(default_factory=TurntableConfig)
+    gyro: TriadConfig = field(default_factory=TriadConfig)
+    accel: TriadConfig = field(default_factory=lambda: TriadConfig(lsb=1e-9))
+    navigation: NavigationConfig = field(default_factory=NavigationConfig)
+
+    @property
+    def step_s(self) -> float:
+        return 1.0 / self.rate_hz
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.duration_s * self.rate_hz))
+
+    def with_errors_off(self) -> "Scenario":
+        """The same scenario with perfect sensors and encoder."""
+        return replace(
+            self,
+            gyro=replace(self.gyro, **_NO_ERRORS),
+            accel=replace(self.accel, **_NO_ERRORS),
+            turntable=replace(self.turntable, encoder_bias_rad=0.0, encoder_noise_rad=0.0),
+        )
+
+
+_NO_ERRORS = dict(
+    bias=(0.0, 0.0, 0.0),
+    scale_factor=(0.0, 0.0, 0.0),
+    misalignment_rad=((0.0,) * 3,) * 3,
+    noise=(0.0, 0.0, 0.0),
+    random_walk=(0.0, 0.0, 0.0),
+    bias_instability=(0.0, 0.0, 0.0),
+)
+
+# ------------------------------------------------------------------- schema
+
+
+class ScenarioError(ValueError):
+    """A scenario file with a problem; the message names the file and the key."""
+
+    def __init__(self, path: str, key: str, problem: str):
+        self.path = path
+        self.key = key
+        self.problem = problem
+        super().__init__(f"{path}: {key}: {problem}")
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A quantity of `dimension` within [lo, hi] (SI), shown in `unit`.
+    vector=True accepts one value (used for all three axes) or a list of 3."""
+
+    dimension: str
+    lo: float
+    hi: float
+    unit: str
+    vector: bool = False
+    exclusive_lo: bool = False
+
+    def describe(self) -> str:
+        lo = units.to_unit(self.lo, self.dimension, self.unit)
+        hi = units.to_unit(self.hi, self.dimension, self.unit)
+        bracket = "(" if self.exclusive_lo else "["
+        what = f"{bracket}{lo:g}, {hi:g}] {self.unit}"
+        if self.vector:
+            what += " (one value for all three axes, or a list of three)"
+        return what
+
+
+@dataclass(frozen=True)
+class Choice:
+    choices: tuple[str, ...]
+
+    def describe(self) -> str:
+        return "one of " + ", ".join(f"'{c}'" for c in self.choices)
+
+
+@dataclass(frozen=True)
+class Integer:
+    lo: int
+    hi: int
+
+    def describe(self) -> str:
+        return f"an integer in [{self.lo}, {self.hi}]"
+
+
+@dataclass(frozen=True)
+class Text:
+    def describe(self) -> str:
+        return "a string"
+
+
+@dataclass(frozen=True)
+class QuantityList:
+    dimension: str
+    lo: float
+    hi: float
+    unit: str
+    min_len: int
+    max_len: int
+
+    def describe(self) -> str:
+        lo = units.to_unit(self.lo, self.dimension, self.unit)
+        hi = units.to_unit(self.hi, self.dimension, self.unit)
+        return f"a list of {self.min_len} to {self.max_len} values in [{lo:g}, {hi:g}] {self.unit}"
+
+
+@dataclass(frozen=True)
+class Misalignment:
+    """One angle for all six off-diagonal entries of dC, or a 3x3 list with a zero diagonal."""
+
+    def describe(self) -> str:
+        return "an angle in [-0.1, 0.1] rad for all six off-diagonal entries, or a 3x3 list with zeros on the diagonal"
+
+
+DEG = units.DEG
+ANGLE3 = QuantityList("angle", -90 * DEG, 90 * DEG, "deg", 3, 3)
+AZIMUTH3 = QuantityList("angle", -360 * DEG, 360 * DEG, "deg", 3, 3)
+
+
+def _triad_schema(rate_dim: str, rate_unit: str, bias_hi: float, walk_dim: str, walk_unit: str, lsb_dim: str, lsb_unit: str):
+    return {
+        "alpha": ANGLE3,
+        "beta": AZIMUTH3,
+        "model": Choice(("physical", "paper")),
+        "bias": Quantity(rate_dim, -bias_hi, bias_hi, rate_unit, vector=True),
+        "scale_factor": Quantity("ratio", -0.1, 0.1, "ppm", vector=True),
+        "misalignment": Misalignment(),
+        "noise": Quantity(rate_dim, 0.0, bias_hi, rate_unit, vector=True),
+        "random_walk": Quantity(walk_dim, 0.0, 1.0, walk_unit, vector=True),
+        "bias_instability": Quantity(rate_dim, 0.0, bias_hi, rate_unit, vector=True),
+        "correlation_time": Quantity("time", 10.0, 30 * 86400.0, "s"),
+        "lsb": Quantity(lsb_dim, 1e-15, 1.0, lsb_unit, exclusive_lo=False),
+    }
+
+
+SCHEMA: dict[str, Any] = {
+    "": {
+        "base": Text(),
+        "name": Text(),
+        "description": Text(),
+        "duration": Quantity("time", 0.0, 30 * 86400.0, "h", exclusive_lo=True),
+        "rate": Quantity("frequency", 1.0, 2000.0, "Hz"),
+        "seed": Integer(0, 2**63 - 1),
+    },
+    "initial": {
+        "latitude": Quantity("angle", -89.9 * DEG, 89.9 * DEG, "deg"),
+        "longitude": Quantity("angle", -180 * DEG, 360 * DEG, "deg"),
+        "height": Quantity("length", -1000.0, 10000.0, "m"),
+        "roll": Quantity("angle", -180 * DEG, 180 * DEG, "deg"),
+        "pitch": Quantity("angle", -89 * DEG, 89 * DEG, "deg"),
+        "yaw": Quantity("angle", -360 * DEG, 360 * DEG, "deg"),
+    },
+    "trajectory": {
+        "kind": Choice(("stationary", "ship")),
+        "speed": Quantity("speed", 0.0, 30 * units.NMI / 3600.0, "kn"),
+        "course": Quantity("angle", -360 * DEG, 360 * DEG, "deg"),
+        "roll_amplitude": Quantity("angle", 0.0, 30 * DEG, "deg"),
+        "roll_period": Quantity("time", 1.0, 600.0, "s"),
+        "pitch_amplitude": Quantity("angle", 0.0, 15 * DEG, "deg"),
+        "pitch_period": Quantity("time", 1.0, 600.0, "s"),
+        "yaw_amplitude": Quantity("angle", 0.0, 30 * DEG, "deg"),
+        "yaw_period": Quantity("time", 1.0, 600.0, "s"),
+        "heave_amplitude": Quantity("length", 0.0, 10.0, "m"),
+        "heave_period": Quantity("time", 1.0, 600.0, "s"),
+    },
+    "turntable": {
+        "scheme": Choice(("none", "continuous", "reversing", "positions")),
+        "rate": Quantity("rate", -60 * DEG, 60 * DEG, "deg/s"),
+        "acceleration": Quantity("angular_acceleration", 0.0, 1000 * DEG, "deg/s^2", exclusive_lo=True),
+        "turns_per_reversal": Integer(1, 1000),
+        "positions": QuantityList("angle", -360 * DEG, 360 * DEG, "deg", 1, 8),
+        "dwell": Quantity("time", 0.0, 86400.0, "s"),
+        "encoder_bias": Quantity("angle", -1 * DEG, 1 * DEG, "arcmin"),
+        "encoder_noise": Quantity("angle", 0.0, 1 * DEG, "arcsec"),
+        "encoder_resolution": Quantity("angle", 0.0, 1 * DEG, "arcsec"),
+        "encoder_delay": Quantity("time", -0.1, 0.1, "ms"),
+    },
+    "gyro": _triad_schema("rate", "deg/h", 1.0, "angle_random_walk", "deg/sqrt(h)", "angle", "arcsec"),
+    "accel": _triad_schema("acceleration", "mGal", 100.0, "velocity_random_walk", "m/s/sqrt(h)", "speed", "m/s"),
+    "navigation": {
+        "vertical": Choice(("hold", "free")),
+        "calibration": Choice(("none", "perfect")),
+        "output_rate": Quantity("frequency", 0.001, 1000.0, "Hz"),
+    },
+}
+
+# ------------------------------------------------------------------ loading
+
+
+def _check_quantity(spec: Quantity, value: Any, path: str, key: str) -> tuple[float, ...] | float:
+    def one(v: Any) -> float:
+        try:
+            x = units.parse(v, spec.dimension)
+        except units.UnitError as exc:
+            raise ScenarioError(path, key, str(exc)) from None
+        ok = (x > spec.lo if spec.exclusive_lo else x >= spec.lo) and x <= spec.hi
+        if not ok:
+            raise ScenarioError(path, key, f"{v!r} is out of range; allowed: {spec.describe()}")
+        return x
+
+    if spec.vector:
+        if isinstance(value, list):
+            if len(value) != 3:
+                raise ScenarioError(path, key, f"expected 3 values, got {len(value)}; allowed: {spec.describe()}")
+            return tuple(one(v) for v in value)
+        x = one(value)
+        return (x, x, x)
+    if isinstance(value, list):
+        raise ScenarioError(path, key, f"expected one value, got a list; allowed: {spec.describe()}")
+    return one(value)
+
+
+def _check(spec: Any, value: Any, path: str, key: str) -> Any:
+    if isinstance(spec, Quantity):
+        return _check_quantity(spec, value, path, key)
+    if isinstance(spec, Choice):
+        if value not in spec.choices:
+            raise ScenarioError(path, key, f"{value!r} is not allowed; allowed: {spec.describe()}")
+        return value
+    if isinstance(spec, Integer):
+        if isinstance(value, bool) or not isinstance(value, int) or not spec.lo <= value <= spec.hi:
+            raise ScenarioError(path, key, f"{value!r} is not allowed; allowed: {spec.describe()}")
+        return value
+    if isinstance(spec, Text):
+        if not isinstance(value, str):
+            raise ScenarioError(path, key, f"{value!r} is not allowed; allowed: {spec.describe()}")
+        return value
+    if isinstance(spec, QuantityList):
+        if not isinstance(value, list) or not spec.min_len <= len(value) <= spec.max_len:
+            raise ScenarioError(path, key, f"{value!r} is not allowed; allowed: {spec.describe()}")
+        inner = Quantity(spec.dimension, spec.lo, spec.hi, spec.unit)
+        return tuple(_check_quantity(inner, v, path, f"{key}[{i}]") for i, v in enumerate(value))
+    if isinstance(spec, Misalignment):
+        inner = Quantity("angle", -0.1, 0.1, "arcsec")
+        if isinstance(value, list):
+            if len(value) != 3 or any(not isinstance(row, list) or len(row) != 3 for row in value):
+                raise ScenarioError(path, key, f"expected a 3x3 list; allowed: {spec.describe()}")
+            rows = []
+            for i, row in enumerate(value):
+                r = []
+                for j, v in enumerate(row):
+                    x = _check_quantity(inner, v, path, f"{key}[{i}][{j}]")
+                    if i == j and x != 0.0:
+                        raise ScenarioError(path, f"{key}[{i}][{j}]", "the diagonal belongs to scale_factor; must be 0")
+                    r.append(x)
+                rows.append(tuple(r))
+            return tuple(rows)
+        x = _check_quantity(inner, value, path, key)
+        return tuple(tuple(0.0 if i == j else x for j in range(3)) for i in range(3))
+    raise AssertionError(spec)
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as handle:
+            return tomllib.load(handle)
+    except FileNotFoundError:
+        raise ScenarioError(str(path), "(file)", "no such scenario file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(str(path), "(syntax)", f"not valid TOML: {exc}") from None
+
+
+def _merged_raw(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, tuple[Any, str]]:
+    """Flat {"section.key": (value, file)} with a base file's values overridden."""
+    if path.resolve() in seen:
+        raise ScenarioError(str(path), "base", "base files form a cycle")
+    doc = _read_toml(path)
+    flat: dict[str, tuple[Any, str]] = {}
+    base = doc.get("base")
+    if base is not None:
+        if not isinstance(base, str):
+            raise ScenarioError(str(path), "base", "must be a file name relative to this file")
+        flat.update(_merged_raw(path.parent / base, seen + (path.resolve(),)))
+    for key, value in doc.items():
+        if isinstance(value, dict):
+            if key not in SCHEMA or key == "":
+                raise ScenarioError(str(path), key, f"unknown section; allowed: {', '.join(s for s in SCHEMA if s)}")
+            for sub, subvalue in value.items():
+                if sub not in SCHEMA[key]:
+                    raise ScenarioError(
+                        str(path), f"{key}.{sub}", f"unknown key; allowed in [{key}]: {', '.join(SCHEMA[key])}"
+                    )
+                flat[f"{key}.{sub}"] = (subvalue, str(path))
+        else:
+            if key not in SCHEMA[""]:
+                raise ScenarioError(
+                    str(path), key, f"unknown key; allowed at top level: {', '.join(SCHEMA[''])} and sections {', '.join(s for s in SCHEMA if s)}"
+                )
+            if key != "base":
+                flat[key] = (value, str(path))
+    return flat
+
+
+_SECTION_FIELDS = {
+    "initial": {k: f"{k}_rad" if k not in ("height",) else "height_m" for k in SCHEMA["initial"]},
+    "trajectory": {
+        "kind": "kind",
+        "speed": "speed_mps",
+        "course": "course_rad",
+        "roll_amplitude": "roll_amplitude_rad",
+        "roll_period": "roll_period_s",
+        "pitch_amplitude": "pitch_amplitude_rad",
+        "pitch_period": "pitch_period_s",
+        "yaw_amplitude": "yaw_amplitude_rad",
+        "yaw_period": "yaw_period_s",
+        "heave_amplitude": "heave_amplitude_m",
+        "heave_period": "heave_period_s",
+    },
+    "turntable": {
+        "scheme": "scheme",
+        "rate": "rate_rad_s",
+        "acceleration": "acceleration_rad_s2",
+        "turns_per_reversal": "turns_per_reversal",
+        "positions": "positions_rad",
+        "dwell": "dwell_s",
+        "encoder_bias": "encoder_bias_rad",
+        "encoder_noise": "encoder_noise_rad",
+        "encoder_resolution": "encoder_resolution_rad",
+        "encoder_delay": "encoder_delay_s",
+    },
+    "triad": {
+        "alpha": "alpha_rad",
+        "beta": "beta_rad",
+        "model": "model",
+        "bias": "bias",
+        "scale_factor": "scale_factor",
+        "misalignment": "misalignment_rad",
+        "noise": "noise",
+        "random_walk": "random_walk",
+        "bias_instability": "bias_instability",
+        "correlation_time": "correlation_time_s",
+        "lsb": "lsb",
+    },
+    "navigation": {"vertical": "vertical", "calibration": "calibration", "output_rate": "output_rate_hz"},
+}
+
+
+def load(path: str | Path) -> Scenario:
+    """Reads and validates a scenario file; raises ScenarioError on the first problem."""
+    path = Path(path)
+    flat = _merged_raw(path)
+    values: dict[str, dict[str, Any]] = {section: {} for section in SCHEMA}
+    for dotted, (raw, origin) in flat.items():
+        section, _, key = dotted.rpartition(".")
+        values[section][key] = _check(SCHEMA[section][key], raw, origin, dotted)
+
+    top = values[""]
+    scenario = Scenario(
+        name=top.get("name", path.stem),
+        description=top.get("description", ""),
+        path=str(path),
+        duration_s=top.get("duration", Scenario.duration_s),
+        rate_hz=top.get("rate", Scenario.rate_hz),
+        seed=top.get("seed", Scenario.seed),
+        initial=InitialState(**{_SECTION_FIELDS["initial"][k]: v for k, v in values["initial"].items()}),
+        trajectory=TrajectoryConfig(**{_SECTION_FIELDS["trajectory"][k]: v for k, v in values["trajectory"].items()}),
+        turntable=TurntableConfig(**{_SECTION_FIELDS["turntable"][k]: v for k, v in values["turntable"].items()}),
+        gyro=TriadConfig(**{_SECTION_FIELDS["triad"][k]: v for k, v in values["gyro"].items()}),
+        accel=TriadConfig(**{"lsb": 1e-9, **{_SECTION_FIELDS["triad"][k]: v for k, v in values["accel"].items()}}),
+        navigation=NavigationConfig(**{_SECTION_FIELDS["navigation"][k]: v for k, v in values["navigation"].items()}),
+    )
+    _check_consistency(scenario, path, flat)
+    return scenario
+
+
+def _check_consistency(s: Scenario, path: Path, flat: dict[str, tuple[Any, str]]) -> None:
+    """Rules that tie fields together."""
+
+    def origin(key: str) -> str:
+        return flat.get(key, (None, str(path)))[1]
+
+    step = s.step_s
+    if not abs(s.turntable.encoder_delay_s) < step:
+        raise ScenarioError(origin("turntable.encoder_delay"), "turntable.encoder_delay", f"must lie within (-{step * 1e3:g}, {step * 1e3:g}) ms, one IMU step")
+    if s.navigation.output_rate_hz > s.rate_hz:
+        raise ScenarioError(origin("navigation.output_rate"), "navigation.output_rate", f"must not exceed the IMU rate {s.rate_hz:g} Hz")
+    ratio = s.rate_hz / s.navigation.output_rate_hz
+    if abs(ratio - round(ratio)) > 1e-9:
+        raise ScenarioError(origin("navigation.output_rate"), "navigation.output_rate", f"must divide the IMU rate {s.rate_hz:g} Hz into whole steps")
+    if s.turntable.scheme in ("continuous", "reversing") and s.turntable.rate_rad_s == 0.0:
+        raise ScenarioError(origin("turntable.rate"), "turntable.rate", "must be non-zero for a rotating scheme")
+    for name, triad in (("gyro", s.gyro), ("accel", s.accel)):
+        gm_update_s = 1.0
+        if any(b > 0 for b in triad.bias_instability) and triad.correlation_time_s < 10 * gm_update_s:
+            raise ScenarioError(origin(f"{name}.correlation_time"), f"{name}.correlation_time", "must be >= 10 s (the Gauss-Markov process is updated at 1 Hz)")
+    from .installation import condition_number, measurement_matrix  # local: avoid an import cycle
+
+    for name, triad in (("gyro", s.gyro), ("accel", s.accel)):
+        try:
+            kappa = condition_number(measurement_matrix(triad.alpha_rad, triad.beta_rad, triad.model))
+        except ValueError:
+            kappa = math.inf
+        if not kappa <= 100.0:
+            raise ScenarioError(origin(f"{name}.alpha"), f"{name}.alpha/beta", f"installation is near-singular: condition number {kappa:.3g} > 100 (axes nearly coplanar)")
+    if s.duration_s * s.rate_hz < 1:
+        raise ScenarioError(origin("duration"), "duration", "shorter than one IMU step")

@@ -1,0 +1,113 @@
+"""The simulated world as a stream of chunks: IMU counts, encoder readings and
+the truth at the output instants, for a scenario, in bounded memory.
+
+Step k (k = 1 .. N) covers (t_{k-1}, t_k], t_k = k T; its sample carries the
+counts over the step and the encoder reading latched `encoder_delay` before
+t_k.  Outputs (truth, and the navigation solution the SIL run takes) fall on
+steps that are multiples of `output_every`.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Iterator
+
+import numpy as np
+
+from .imu import ideal_increments, make_triads
+from .scenario import Scenario
+from .trajectory import TruthState, make_trajectory
+from .turntable import Encoder, SchemePlan, TurntableState, propagate
+
+
+@dataclass
+class SimChunk:
+    first_step: int  # step number k of the chunk's first sample (1-based)
+    gyro_counts: np.ndarray  # (n, 3), integer-valued float64
+    accel_counts: np.ndarray  # (n, 3)
+    encoder_rad: np.ndarray  # (n,)
+    output_steps: np.ndarray  # absolute step numbers of the outputs in this chunk
+    truth: TruthState  # at the output instants
+    theta_rad: np.ndarray  # true turntable angle at the output instants
+    ideal_dtheta: np.ndarray | None = None  # (n, 3) perfect increments, when asked for
+    ideal_dv: np.ndarray | None = None
+
+    @property
+    def n(self) -> int:
+        return self.encoder_rad.shape[0]
+
+
+class Simulation:
+    """Streams a scenario in chunks of `chunk_steps` samples."""
+
+    def __init__(self, scenario: Scenario, chunk_steps: int = 50_000, output_every: int | None = None,
+                 keep_ideal: bool = False):
+        self.scenario = scenario
+        self.step_s = scenario.step_s
+        self.n_steps = scenario.n_steps
+        self.chunk_steps = chunk_steps
+        self.output_every = output_every or max(1, int(round(scenario.rate_hz / scenario.navigation.output_rate_hz)))
+        self.keep_ideal = keep_ideal
+        self.trajectory = make_trajectory(scenario.initial, scenario.trajectory, scenario.duration_s)
+        self.plan = SchemePlan(scenario.turntable, self.step_s)
+        self.gyro, self.accel, encoder_rng = make_triads(scenario)
+        self.encoder = Encoder(scenario.turntable, self.step_s, encoder_rng)
+        self.turntable = TurntableState(self.plan.initial_angle_rad, 0.0)
+        self._initial_encoder = self._read_initial_encoder()
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rins-imu")
+
+    def _read_initial_encoder(self) -> float:
+        """The encoder reading the firmware initialises with (the table at rest
+        before t = 0; with a negative delay the reading falls in step 1)."""
+        a1 = self.plan.accelerations(1, 1)
+        th = np.array([self.turntable.theta_rad])
+        om = np.array([0.0])
+        return float(self.encoder.read(th, om, np.zeros(1), th, om, a1)[0])
+
+    @property
+    def initial_encoder_rad(self) -> float:
+        return self._initial_encoder
+
+    def __iter__(self) -> Iterator[SimChunk]:
+        k = 1
+        while k <= self.n_steps:
+            n = min(self.chunk_steps, self.n_steps - k + 1)
+            yield self._chunk(k, n)
+            k += n
+
+    def _chunk(self, first: int, n: int) -> SimChunk:
+        step = self.step_s
+        accel_all = self.plan.accelerations(first, n + 1)  # one extra: the step after the chunk
+        accel = accel_all[:n]
+        theta_prev0 = self.turntable.theta_rad
+        omega_prev0 = self.turntable.omega_rad_s
+        theta_end, omega_end = propagate(self.turntable, accel, step)
+        theta_prev = np.concatenate([[theta_prev0], theta_end[:-1]])
+        omega_prev = np.concatenate([[omega_prev0], omega_end[:-1]])
+        steps = np.arange(first, first + n)
+        t_start = (steps - 1) * step
+        dtheta, dv = ideal_increments(self.trajectory, t_start, step, theta_prev, omega_prev, accel)
+        t_mid = t_start + 0.5 * step
+        # The accelerometer triad is measured in a worker thread while this
+        # one does the gyros and the encoder (numpy releases the GIL in its
+        # loops); each has its own random stream, so the result is the same.
+        accel_job = self._pool.submit(lambda: np.ascontiguousarray(self.accel.measure(dv, t_mid).T))
+        gyro_counts = np.ascontiguousarray(self.gyro.measure(dtheta, t_mid).T)
+        encoder = self.encoder.read(theta_prev, omega_prev, accel, theta_end, omega_end, accel_all[1:])
+        accel_counts = accel_job.result()
+
+        out_mask = steps % self.output_every == 0
+        out_steps = steps[out_mask]
+        truth = self.trajectory.state(out_steps * step)
+        return SimChunk(
+            first_step=first,
+            gyro_counts=gyro_counts,
+            accel_counts=accel_counts,
+            encoder_rad=encoder,
+            output_steps=out_steps,
+            truth=truth,
+            theta_rad=theta_end[out_mask],
+            ideal_dtheta=dtheta.T.copy() if self.keep_ideal else None,
+            ideal_dv=dv.T.copy() if self.keep_ideal else None,
+        )
