@@ -61,7 +61,7 @@ class Simulation:
         """The encoder reading the firmware initialises with (the table at rest
         before t = 0; with a negative delay the reading falls in step 1)."""
         a1 = self.plan.accelerations(1, 1)
-        th = np.array([self.turntable.theta_rad])
+        th = np.array([float(self.turntable.theta_rad)])
         om = np.array([0.0])
         return float(self.encoder.read(th, om, np.zeros(1), th, om, a1)[0])
 
@@ -80,7 +80,7 @@ class Simulation:
         step = self.step_s
         accel_all = self.plan.accelerations(first, n + 1)  # one extra: the step after the chunk
         accel = accel_all[:n]
-        theta_prev0 = self.turntable.theta_rad
+        theta_prev0 = float(self.turntable.theta_rad)
         omega_prev0 = self.turntable.omega_rad_s
         theta_end, omega_end = propagate(self.turntable, accel, step)
         theta_prev = np.concatenate([[theta_prev0], theta_end[:-1]])

@@ -72,25 +72,32 @@ def plan_move(angle: float, rate_limit: float, accel_limit: float, step_s: float
 
 @dataclass
 class TurntableState:
-    """Angle and rate at a sample instant (angle unwrapped, rad)."""
+    """Angle (unwrapped, rad; carried as np.longdouble by propagate) and rate
+    at a sample instant."""
 
-    theta_rad: float = 0.0
+    theta_rad: float | np.longdouble = 0.0
     omega_rad_s: float = 0.0
 
 
 def propagate(state: TurntableState, accelerations: np.ndarray, step_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Angles and rates at the ends of the steps driven by `accelerations`
-    (arrays of the same length), by the recursion in the module comment;
-    np.cumsum adds in order, so this equals a step-by-step loop bit for bit.
-    Updates `state` to the last sample."""
+    (arrays of the same length), by the recursion in the module comment.
+
+    The angle is summed in extended precision (np.longdouble) and carried in
+    `state` at that precision: in double, adding a constant 6 deg/s * 10 ms
+    to an angle that has grown to thousands of radians rounds the same way
+    every step, and the truth would drift from the sum of the increments the
+    gyros report by ~1e-7 rad in 6 h.  np.cumsum adds in order, so the result
+    equals a step-by-step loop, and any chunking, bit for bit.  Returns the
+    angles rounded to double and the rates; updates `state` to the last sample."""
     a = np.asarray(accelerations, dtype=float)
     omega = np.cumsum(np.concatenate([[state.omega_rad_s], a * step_s]))
     increments = omega[:-1] * step_s + 0.5 * a * step_s * step_s
-    theta = np.cumsum(np.concatenate([[state.theta_rad], increments]))
+    theta = np.cumsum(np.concatenate([[np.longdouble(state.theta_rad)], increments.astype(np.longdouble)]))
     if a.size:
-        state.theta_rad = float(theta[-1])
+        state.theta_rad = theta[-1]
         state.omega_rad_s = float(omega[-1])
-    return theta[1:], omega[1:]
+    return theta[1:].astype(np.float64), omega[1:]
 
 
 class SchemePlan:

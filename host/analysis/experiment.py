@@ -1,0 +1,493 @@
+"""The paper's 24-hour experiment (`rins experiment`, what `make run` runs).
+
+Does a non-orthogonal installation make a single-axis rotating SINS more
+accurate over 24 h?  The four schemes of Table 2 (orthogonal; non-orthogonal
+1, 2, 3 = Table 1 rows 1, 3, 5) are run through the SIL pipeline with the
+paper's parameters, in the readings the paper leaves open:
+
+  model   "paper":    the sensors follow Eq. 5 (outputs are the components of
+                      the input in the non-orthogonal basis) — the paper's model;
+          "physical": a sensor on axis u measures u . x — what real sensors do;
+  gyros   "non-orthogonal": gyros installed like the accelerometers (what the
+                      text supports: it installs "inertial sensors" and argues
+                      about the gyro drift's vertical part), or "orthogonal".
+
+The primary variant (beside the paper's Table 2) is paper/non-orthogonal.
+For it, every error source is also run alone (error budget), the noise is
+repeated over several seeds (Monte Carlo), and every variant is compared with
+the linear error equations (Eq. 9, error_model.py).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..sim import scenario as sc
+from ..sim.units import ARCMIN, NMI
+from . import report
+from .error_model import propagate_error_model
+
+REPO = Path(__file__).resolve().parents[2]
+SCENARIO_DIR = REPO / "scenarios" / "paper"
+SCHEMES = ("orthogonal", "scheme1", "scheme2", "scheme3")
+SCHEME_TITLES = {
+    "orthogonal": "Orthogonal scheme",
+    "scheme1": "Non-orthogonal scheme 1",
+    "scheme2": "Non-orthogonal scheme 2",
+    "scheme3": "Non-orthogonal scheme 3",
+}
+# Table 2 of the paper: dVe, dVn (m/s), dPe, dPn (n mile)
+PAPER_TABLE2 = {
+    "scheme1": (1.48, 1.39, 2.35, 2.90),
+    "scheme2": (1.82, 1.79, 2.88, 3.51),
+    "scheme3": (1.08, 1.03, 1.70, 2.01),
+    "orthogonal": (1.95, 1.91, 5.06, 7.32),
+}
+MODELS = ("paper", "physical")
+GYRO_VARIANTS = ("non-orthogonal", "orthogonal")
+PRIMARY = ("paper", "non-orthogonal")
+TABLE_KEYS = ("dVe_max_mps", "dVn_max_mps", "dPe_max_nmi", "dPn_max_nmi")
+
+
+@dataclass(frozen=True)
+class Case:
+    key: str
+    scheme: str
+    model: str
+    gyro: str
+    purpose: str  # main | mc | budget
+    scenario: sc.Scenario
+    source: str = ""
+
+
+@dataclass
+class CaseResult:
+    case: Case
+    table: dict[str, float]
+    series: dict[str, np.ndarray]  # decimated
+    seconds: float
+    dp_h_max_nmi: float
+    dv_h_max_mps: float
+    samples_rejected: int = 0
+
+
+def variant_scenario(base: sc.Scenario, model: str, gyro: str) -> sc.Scenario:
+    accel = replace(base.accel, model=model)
+    if gyro == "orthogonal":
+        g = replace(base.gyro, alpha_rad=sc.ORTHOGONAL_ALPHA_RAD, beta_rad=sc.ORTHOGONAL_BETA_RAD, model=model)
+    else:
+        g = replace(base.gyro, model=model)
+    return replace(base, accel=accel, gyro=g)
+
+
+def _zero_triad(t: sc.TriadConfig) -> sc.TriadConfig:
+    return replace(t, bias=(0.0,) * 3, scale_factor=(0.0,) * 3, misalignment_rad=((0.0,) * 3,) * 3,
+                   noise=(0.0,) * 3, random_walk=(0.0,) * 3, bias_instability=(0.0,) * 3)
+
+
+def budget_sources(s: sc.Scenario) -> list[tuple[str, sc.Scenario]]:
+    """Every error source of a scenario alone (all others off)."""
+    quiet = replace(s, gyro=_zero_triad(s.gyro), accel=_zero_triad(s.accel),
+                    turntable=replace(s.turntable, encoder_bias_rad=0.0, encoder_noise_rad=0.0))
+    out = []
+    for i in range(3):
+        if s.gyro.bias[i]:
+            b = [0.0] * 3
+            b[i] = s.gyro.bias[i]
+            out.append((f"gyro {i + 1} drift", replace(quiet, gyro=replace(quiet.gyro, bias=tuple(b)))))
+    for i in range(3):
+        if s.accel.bias[i]:
+            b = [0.0] * 3
+            b[i] = s.accel.bias[i]
+            out.append((f"accel {i + 1} bias", replace(quiet, accel=replace(quiet.accel, bias=tuple(b)))))
+    for name, triad_name, field_name in (
+        ("gyro scale factor", "gyro", "scale_factor"), ("accel scale factor", "accel", "scale_factor"),
+        ("gyro misalignment", "gyro", "misalignment_rad"), ("accel misalignment", "accel", "misalignment_rad"),
+        ("gyro noise", "gyro", "noise"), ("accel noise", "accel", "noise"),
+        ("gyro random walk", "gyro", "random_walk"), ("accel random walk", "accel", "random_walk"),
+        ("gyro bias instability", "gyro", "bias_instability"), ("accel bias instability", "accel", "bias_instability"),
+    ):
+        value = getattr(getattr(s, triad_name), field_name)
+        if np.any(np.asarray(value)):
+            triad = replace(getattr(quiet, triad_name), **{field_name: value})
+            out.append((name, replace(quiet, **{triad_name: triad})))
+    if s.turntable.encoder_bias_rad or s.turntable.encoder_noise_rad:
+        out.append(("encoder error", replace(quiet, turntable=s.turntable)))
+    return out
+
+
+def build_cases(duration_s: float | None, runs: int, budget: bool = True) -> list[Case]:
+    cases: list[Case] = []
+    for scheme in SCHEMES:
+        base = sc.load(SCENARIO_DIR / f"{scheme}.toml")
+        if duration_s:
+            base = replace(base, duration_s=duration_s)
+        for model in MODELS:
+            for gyro in GYRO_VARIANTS:
+                if scheme == "orthogonal" and gyro == "orthogonal":
+                    continue  # the same as the non-orthogonal-gyro variant of the orthogonal scheme
+                s = variant_scenario(base, model, gyro)
+                cases.append(Case(f"{scheme}/{model}/{gyro}-gyros", scheme, model, gyro, "main", s))
+        primary = variant_scenario(base, *PRIMARY)
+        # The paper's orthogonal numbers are close to what the drifts and the
+        # encoder give without the gyro scale factor acting on the table's own
+        # rate; this variant shows the table without that one term.
+        no_sf = replace(primary, gyro=replace(primary.gyro, scale_factor=(0.0,) * 3))
+        cases.append(Case(f"{scheme}/no-gyro-sf", scheme, PRIMARY[0], PRIMARY[1], "nosf", no_sf))
+        for k in range(1, runs):
+            cases.append(Case(f"{scheme}/mc{k}", scheme, PRIMARY[0], PRIMARY[1], "mc", replace(primary, seed=primary.seed + k)))
+        if budget:
+            for name, alone in budget_sources(primary):
+                cases.append(Case(f"{scheme}/budget/{name}", scheme, PRIMARY[0], PRIMARY[1], "budget", alone, source=name))
+    return cases
+
+
+def run_case(case: Case, series_every_s: float = 10.0) -> CaseResult:
+    from ..sil import run_sil
+
+    t0 = time.perf_counter()
+    result = run_sil(case.scenario)
+    seconds = time.perf_counter() - t0
+    m = result.max_abs()
+    table = {
+        "dVe_max_mps": m["dVe_max_mps"],
+        "dVn_max_mps": m["dVn_max_mps"],
+        "dPe_max_nmi": m["dPe_max_m"] / NMI,
+        "dPn_max_nmi": m["dPn_max_m"] / NMI,
+    }
+    every = max(1, int(round(series_every_s * case.scenario.navigation.output_rate_hz)))
+    series = report.series_from_result(result, every)
+    dp_h = np.hypot(result.position_error_enu_m[:, 0], result.position_error_enu_m[:, 1])
+    dv_h = np.hypot(result.velocity_error_enu_mps[:, 0], result.velocity_error_enu_mps[:, 1])
+    return CaseResult(case, table, series, seconds, float(dp_h.max(initial=0.0)) / NMI, float(dv_h.max(initial=0.0)),
+                      result.samples_rejected)
+
+
+@dataclass
+class ExperimentResult:
+    results: dict[str, CaseResult] = field(default_factory=dict)
+    error_model: dict[str, dict] = field(default_factory=dict)
+    wall_s: float = 0.0
+
+
+def _linear_table(em) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    pos = em.position_error_enu_m()[1:]
+    vel = em.velocity_error_enu_mps()[1:]
+    table = {
+        "dVe_max_mps": float(np.abs(vel[:, 0]).max()),
+        "dVn_max_mps": float(np.abs(vel[:, 1]).max()),
+        "dPe_max_nmi": float(np.abs(pos[:, 0]).max()) / NMI,
+        "dPn_max_nmi": float(np.abs(pos[:, 1]).max()) / NMI,
+    }
+    series = {"time_s": em.time_s[1:], "dPe_m": pos[:, 0], "dPn_m": pos[:, 1], "dVe_mps": vel[:, 0], "dVn_mps": vel[:, 1]}
+    return table, series
+
+
+def run_experiment(duration_s: float | None = None, runs: int = 3, workers: int | None = None,
+                   budget: bool = True, progress=None) -> ExperimentResult:
+    """Runs every case (in parallel processes) and the error-equation model."""
+    t0 = time.perf_counter()
+    cases = build_cases(duration_s, runs, budget)
+    out = ExperimentResult()
+    workers = workers or max(1, min(len(cases), os.cpu_count() or 1))
+    if workers == 1:
+        for case in cases:
+            out.results[case.key] = run_case(case)
+            if progress:
+                progress(case.key)
+    else:
+        ctx = multiprocessing.get_context("fork")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            futures = {pool.submit(run_case, case): case for case in cases}
+            for future in as_completed(futures):
+                result = future.result()
+                out.results[result.case.key] = result
+                if progress:
+                    progress(result.case.key)
+    for case in cases:
+        if case.purpose != "main":
+            continue
+        em = propagate_error_model(case.scenario)
+        table, series = _linear_table(em)
+        contributions = {}
+        for j, name in enumerate(em.sources):
+            pos = em.position_error_enu_m(j)[1:]
+            vel = em.velocity_error_enu_mps(j)[1:]
+            contributions[name] = {
+                "dP_h_max_nmi": float(np.hypot(pos[:, 0], pos[:, 1]).max()) / NMI,
+                "dV_h_max_mps": float(np.hypot(vel[:, 0], vel[:, 1]).max()),
+            }
+        noise_sigma_24h = {
+            "dPe_sigma_m": float(em.sigma[-1, 5]), "dPn_sigma_m": float(em.sigma[-1, 6]),
+            "dVe_sigma_mps": float(em.sigma[-1, 3]), "dVn_sigma_mps": float(em.sigma[-1, 4]),
+        }
+        out.error_model[case.key] = {"table": table, "series": series, "contributions": contributions,
+                                     "noise_sigma_end": noise_sigma_24h}
+    out.wall_s = time.perf_counter() - t0
+    return out
+
+
+# ------------------------------------------------------------------ outputs
+
+
+def _paper_dict(scheme: str) -> dict[str, float]:
+    return dict(zip(TABLE_KEYS, PAPER_TABLE2[scheme]))
+
+
+def main_key(scheme: str, model: str, gyro: str) -> str:
+    if scheme == "orthogonal":
+        gyro = "non-orthogonal"
+    return f"{scheme}/{model}/{gyro}-gyros"
+
+
+def summary_json(exp: ExperimentResult) -> list[dict]:
+    """One object per scheme: the primary variant's table entries, the paper's
+    values, the Monte Carlo statistics and every variant."""
+    out = []
+    for scheme in SCHEMES:
+        primary = exp.results[main_key(scheme, *PRIMARY)]
+        entry = {"scheme": SCHEME_TITLES[scheme], "variant": f"{PRIMARY[0]} model, {PRIMARY[1]} gyros"}
+        entry.update(primary.table)
+        entry["paper"] = _paper_dict(scheme)
+        mc = [primary] + [r for r in exp.results.values() if r.case.scheme == scheme and r.case.purpose == "mc"]
+        entry["monte_carlo"] = {
+            "runs": len(mc),
+            **{f"{k}_mean": float(np.mean([r.table[k] for r in mc])) for k in TABLE_KEYS},
+            **{f"{k}_std": float(np.std([r.table[k] for r in mc], ddof=1)) if len(mc) > 1 else 0.0 for k in TABLE_KEYS},
+        }
+        no_sf = exp.results.get(f"{scheme}/no-gyro-sf")
+        if no_sf is not None:
+            entry["without_gyro_scale_factor"] = dict(no_sf.table)
+        entry["variants"] = []
+        for model in MODELS:
+            for gyro in GYRO_VARIANTS:
+                key = main_key(scheme, model, gyro)
+                if scheme == "orthogonal" and gyro == "orthogonal":
+                    continue
+                r = exp.results[key]
+                em = exp.error_model.get(key, {}).get("table", {})
+                entry["variants"].append({"model": model, "gyros": gyro, **r.table,
+                                          "error_model": em})
+        out.append(entry)
+    return out
+
+
+def budget_rows(exp: ExperimentResult, scheme: str) -> list[dict]:
+    key = main_key(scheme, *PRIMARY)
+    linear = exp.error_model.get(key, {}).get("contributions", {})
+    rows = []
+    for r in exp.results.values():
+        if r.case.scheme == scheme and r.case.purpose == "budget":
+            row = {"source": r.case.source, "dP_h_max_nmi": r.dp_h_max_nmi, "dV_h_max_mps": r.dv_h_max_mps}
+            if r.case.source in linear:
+                row["eq9_dP_h_max_nmi"] = linear[r.case.source]["dP_h_max_nmi"]
+                row["eq9_dV_h_max_mps"] = linear[r.case.source]["dV_h_max_mps"]
+            rows.append(row)
+    rows.sort(key=lambda x: -x["dP_h_max_nmi"])
+    return rows
+
+
+def agreement(exp: ExperimentResult) -> list[dict]:
+    """Nonlinear run against the error equations for every variant: relative
+    difference of the max position errors."""
+    rows = []
+    for key, em in exp.error_model.items():
+        r = exp.results[key]
+        row = {"case": key}
+        for k in ("dPe_max_nmi", "dPn_max_nmi", "dVe_max_mps", "dVn_max_mps"):
+            row[k] = r.table[k]
+            row[f"eq9_{k}"] = em["table"][k]
+            row[f"rel_{k}"] = (em["table"][k] - r.table[k]) / r.table[k] if r.table[k] else 0.0
+        rows.append(row)
+    return rows
+
+
+def write_outputs(exp: ExperimentResult, out_dir: Path, json_path: Path | None) -> Path:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "series").mkdir(exist_ok=True)
+    for key, r in exp.results.items():
+        if r.case.purpose == "main":
+            report.write_series(out_dir / "series" / (key.replace("/", "_") + ".csv"), r.series)
+    summary = summary_json(exp)
+    (out_dir / "table2.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if json_path is not None:
+        json_path.parent.mkdir(parents=True, exist_ok=True)
+        json_path.write_text(json.dumps(summary, indent=2) + "\n")
+    budgets = {SCHEME_TITLES[s]: budget_rows(exp, s) for s in SCHEMES}
+    (out_dir / "budget.json").write_text(json.dumps(budgets, indent=2) + "\n")
+    agree = agreement(exp)
+    (out_dir / "error_model.json").write_text(json.dumps(agree, indent=2) + "\n")
+
+    primary_series = {SCHEME_TITLES[s]: exp.results[main_key(s, *PRIMARY)].series for s in SCHEMES}
+    report.plot_fig2(primary_series, out_dir / "fig2_velocity.png", out_dir / "fig2_position.png",
+                     f"Navigation errors, {PRIMARY[0]} model, {PRIMARY[1]} gyros (cf. the paper's Fig. 2)")
+    physical_series = {SCHEME_TITLES[s]: exp.results[main_key(s, "physical", "non-orthogonal")].series for s in SCHEMES}
+    report.plot_fig2(physical_series, out_dir / "physical_velocity.png", out_dir / "physical_position.png",
+                     "Navigation errors, physical model, non-orthogonal gyros")
+    if any(budgets.values()):
+        report.plot_budget(budgets, out_dir / "budget.png", "Error budget: each source alone (primary variant)")
+    pairs = {SCHEME_TITLES[s]: (exp.results[main_key(s, *PRIMARY)].series,
+                                exp.error_model[main_key(s, *PRIMARY)]["series"]) for s in SCHEMES}
+    report.plot_model_comparison(pairs, out_dir / "error_model.png")
+    path = out_dir / "report.md"
+    path.write_text(render_report(exp, summary, budgets, agree))
+    return path
+
+
+def _fmt(x: float, digits: int = 2) -> str:
+    return f"{x:.{digits}f}"
+
+
+def render_report(exp: ExperimentResult, summary: list[dict], budgets: dict, agree: list[dict]) -> str:
+    any_case = next(iter(exp.results.values())).case.scenario
+    hours = any_case.duration_s / 3600
+    lines = [
+        "# Non-orthogonal single-axis rotating SINS: the paper's experiment, reproduced",
+        "",
+        f"{hours:g} h, stationary at 30 deg N 110 deg E, continuous rotation at 6 deg/s, the paper's error set "
+        "(gyro drift 0.01 deg/h, accelerometer bias 2 mGal, white noise 0.001 deg/h and 1 mGal, scale factor "
+        "1 ppm / 5 ppm, platform angle error 1 arcmin).  Full SIL pipeline: simulated non-orthogonal IMU counts "
+        "-> C navigation core (compensation with M^-1, s-frame mechanisation, modulation compensation) -> errors "
+        "against the truth.  Reading the numbers, assumptions and the physics: docs/reproduction.md.",
+        "",
+        f"Wall time of the whole experiment: {exp.wall_s:.0f} s ({len(exp.results)} runs).",
+        "",
+        "## Table 2: ours beside the paper's",
+        "",
+        f"Primary variant: **{PRIMARY[0]} model** (sensors follow Eq. 5), **{PRIMARY[1]} gyros**. "
+        "max |error| over the run; Monte Carlo mean +- standard deviation over "
+        f"{summary[0]['monte_carlo']['runs']} noise seeds.",
+        "",
+    ]
+    header = ["scheme", "dVe (m/s)", "dVn (m/s)", "dPe (n mile)", "dPn (n mile)", "paper dVe / dVn / dPe / dPn"]
+    rows = []
+    for e in summary:
+        mc = e["monte_carlo"]
+        cells = [e["scheme"]]
+        for k in TABLE_KEYS:
+            cells.append(f"{e[k]:.2f} ({mc[k + '_mean']:.2f} +- {mc[k + '_std']:.1e})")
+        p = e["paper"]
+        cells.append(" / ".join(_fmt(p[k]) for k in TABLE_KEYS))
+        rows.append(cells)
+    lines.append(report.markdown_table(header, rows))
+    if "without_gyro_scale_factor" in summary[0]:
+        lines += ["", "The same without the gyro scale-factor error (which, on a one-way rotation, acts on the "
+                  "table's own 6 deg/s; see the budget):", ""]
+        lines.append(report.markdown_table(
+            ["scheme", "dVe (m/s)", "dVn (m/s)", "dPe (n mile)", "dPn (n mile)"],
+            [[e["scheme"]] + [_fmt(e["without_gyro_scale_factor"][k]) for k in TABLE_KEYS] for e in summary]))
+    lines += ["", "## Every reading", "",
+              "The paper's text leaves two things open: whether the sensors follow Eq. 5 (paper model) or measure "
+              "the projection of the input on their axis (physical model), and whether the gyros are installed "
+              "non-orthogonally too.  All four readings (the orthogonal scheme has only two):", ""]
+    header = ["scheme", "model", "gyros", "dVe (m/s)", "dVn (m/s)", "dPe (n mile)", "dPn (n mile)"]
+    rows = []
+    for e in summary:
+        for v in e["variants"]:
+            rows.append([e["scheme"], v["model"], v["gyros"]] + [_fmt(v[k]) for k in TABLE_KEYS])
+    lines.append(report.markdown_table(header, rows))
+    lines += ["", "![velocity errors](fig2_velocity.png)", "", "![position errors](fig2_position.png)", "",
+              "Physical model: ![physical position errors](physical_position.png)", ""]
+    lines += ["## Error budget", "",
+              "Each error source alone (all others off), primary variant, nonlinear run beside the error "
+              "equations (Eq. 9).  Max over the run of the horizontal position and velocity error.", ""]
+    for scheme, rows_b in budgets.items():
+        if not rows_b:
+            continue
+        lines += [f"### {scheme}", ""]
+        lines.append(report.markdown_table(
+            ["source", "dP_h max (n mile)", "Eq. 9 (n mile)", "dV_h max (m/s)"],
+            [[r["source"], _fmt(r["dP_h_max_nmi"], 3),
+              _fmt(r["eq9_dP_h_max_nmi"], 3) if "eq9_dP_h_max_nmi" in r else "(noise: see sigma below)",
+              _fmt(r["dV_h_max_mps"], 3)] for r in rows_b]))
+        lines.append("")
+    if any(budgets.values()):
+        lines += ["![error budget](budget.png)", ""]
+        top = {s: rows_b[0]["source"] for s, rows_b in budgets.items() if rows_b}
+        lines += [
+            "What dominates: " + "; ".join(f"{s}: {src}" for s, src in top.items()) + ".",
+            "Single-axis rotation modulates what lies across the rotation axis and nothing along it: the "
+            "equivalent drift along the axis (each gyro's share of it is its weight in the third row of M^-1) "
+            "and the scale-factor error times the table's own rate (a one-way continuous rotation at 6 deg/s "
+            "reads 1 ppm as 0.0216 deg/h about the axis) turn the heading steadily, and a heading error at rest "
+            "couples through the earth rate into position.  The 1 arcmin encoder error enters once, as an "
+            "initial heading error of the IMU frame.",
+            "",
+        ]
+    lines += ["## Error equations against the nonlinear runs", "",
+              "Relative difference of the linear model's max errors from the nonlinear run's:", ""]
+    lines.append(report.markdown_table(
+        ["case", "dPe", "dPn", "dVe", "dVn"],
+        [[a["case"]] + [f"{100 * a['rel_' + k]:+.2f} %" for k in ("dPe_max_nmi", "dPn_max_nmi", "dVe_max_mps", "dVn_max_mps")]
+         for a in agree]))
+    lines += ["", "![error model](error_model.png)", ""]
+    noise = [(k, v["noise_sigma_end"]) for k, v in exp.error_model.items() if k.endswith(f"/{PRIMARY[0]}/{PRIMARY[1]}-gyros")]
+    if noise:
+        lines += ["Noise alone, 1-sigma at the end of the run from the error equations' covariance: " + "; ".join(
+            f"{k.split('/')[0]}: dPe {v['dPe_sigma_m']:.1f} m, dPn {v['dPn_sigma_m']:.1f} m" for k, v in noise) + ".", ""]
+    lines += ["## Files", "",
+              "- `table2.json` — the table above (one object per scheme, with the paper's values and every variant)",
+              "- `budget.json`, `error_model.json` — the budget and the model comparison",
+              "- `series/*.csv` — error time series of every variant (every 10 s; ENU; m, m/s, arcmin)",
+              "- `fig2_*.png`, `physical_*.png`, `budget.png`, `error_model.png` — the plots", ""]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------- CLI
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("experiment", help="the paper's 24 h experiment: Table 2, Fig. 2, error budget, Eq. 9 check")
+    p.add_argument("--out", type=Path, default=Path("out"), help="output directory (default: out)")
+    p.add_argument("--json", nargs="?", type=Path, const=Path("-"), default=None,
+                   help="also write the table as JSON to this file (or stdout with no file)")
+    p.add_argument("--runs", type=int, default=3, help="Monte Carlo noise runs per scheme (default 3)")
+    p.add_argument("--duration", help="override the 24 h duration, e.g. '2 h'")
+    p.add_argument("--no-budget", action="store_true", help="skip the error budget runs")
+    p.add_argument("--workers", type=int, default=None, help="parallel processes (default: one per core)")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=run_cli)
+
+
+def run_cli(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from ..sim import units
+
+    duration = None
+    if args.duration:
+        try:
+            duration = units.parse(args.duration, "time")
+        except units.UnitError as exc:
+            raise SystemExit(f"rins experiment: --duration: {exc}")
+    if args.runs < 1 or args.runs > 1000:
+        raise SystemExit("rins experiment: --runs: allowed 1 .. 1000")
+    n_cases = len(build_cases(duration, args.runs, not args.no_budget))
+    with tqdm(total=n_cases, desc="runs", unit="run", disable=args.no_progress, dynamic_ncols=True) as bar:
+        def tick(key: str) -> None:
+            bar.set_postfix_str(key[-40:])
+            bar.update(1)
+
+        exp = run_experiment(duration, args.runs, args.workers, not args.no_budget, progress=tick)
+    json_file = None if args.json in (None, Path("-")) else args.json
+    path = write_outputs(exp, args.out, json_file)
+    summary = summary_json(exp)
+    if args.json == Path("-"):
+        print(json.dumps(summary, indent=2))
+    print(f"\n{'scheme':26s} {'dVe m/s':>8} {'dVn m/s':>8} {'dPe nmi':>8} {'dPn nmi':>8}   paper: dVe  dVn  dPe  dPn")
+    for e in summary:
+        p = e["paper"]
+        print(f"{e['scheme']:26s} " + " ".join(f"{e[k]:8.2f}" for k in TABLE_KEYS) + "   " +
+              "  ".join(f"{p[k]:.2f}" for k in TABLE_KEYS))
+    print(f"({summary[0]['variant']}; every reading, the budget and Eq. 9 in {path})")
+    print(f"report: {path}  ({exp.wall_s:.0f} s)")
+    return 0
