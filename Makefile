@@ -41,10 +41,28 @@ CORE_OBJ := $(patsubst firmware/src/core/%.c,$(BUILD)/obj/core/%.o,$(CORE_SRC))
 CORE_OBJ_SAN := $(patsubst firmware/src/core/%.c,$(BUILD)/san/obj/core/%.o,$(CORE_SRC))
 C_TESTS := $(patsubst tests/c/%.c,%,$(wildcard tests/c/test_*.c))
 
+# Platform layer (Linux virtual target): everything but main.c goes into a
+# library the C tests can link too.
+PLATFORM_SRC := $(filter-out firmware/src/platform/main.c,$(wildcard firmware/src/platform/*.c))
+PLATFORM_HDR := $(wildcard firmware/src/platform/*.h)
+PLATFORM_OBJ := $(patsubst firmware/src/platform/%.c,$(BUILD)/obj/platform/%.o,$(PLATFORM_SRC))
+PLATFORM_OBJ_SAN := $(patsubst firmware/src/platform/%.c,$(BUILD)/san/obj/platform/%.o,$(PLATFORM_SRC))
+
+# Generated at build time, never committed: CAN pack/unpack from the DBC by
+# cantools, MAVLink C headers from pymavlink's common.xml by mavgen.
+GEN := $(BUILD)/gen
+DBC := firmware/can/rins.dbc
+CAN_GEN_C := $(GEN)/can/rins_can_db.c
+CAN_GEN_H := $(GEN)/can/rins_can_db.h
+CAN_GEN_OBJ := $(BUILD)/obj/gen/rins_can_db.o
+CAN_GEN_OBJ_SAN := $(BUILD)/san/obj/gen/rins_can_db.o
+MAVLINK_STAMP := $(GEN)/mavlink/.stamp
+PLATFORM_INCLUDES := $(INCLUDES) -Ifirmware/src/platform -I$(GEN)/can -isystem $(GEN)/mavlink
+
 .PHONY: all test run bench mcu clean distclean deps-build deps-test venv \
         test-c test-c-san test-py lib
 
-all: lib
+all: lib $(BUILD)/rins-fw
 
 lib: $(BUILD)/librins.so
 
@@ -81,19 +99,62 @@ $(BUILD)/librins_core.a: $(CORE_OBJ)
 $(BUILD)/librins.so: $(CORE_OBJ)
 	$(CC) -shared -o $@ $^ -lm
 
+# ------------------------------------------------------- generated sources
+
+$(CAN_GEN_C) $(CAN_GEN_H) &: $(DBC) $(VENV)/.stamp
+	@mkdir -p $(GEN)/can
+	$(VENV)/bin/cantools generate_c_source --database-name rins_can_db -o $(GEN)/can $(DBC) >/dev/null
+
+$(MAVLINK_STAMP): $(VENV)/.stamp
+	@rm -rf $(GEN)/mavlink && mkdir -p $(GEN)/mavlink
+	$(VPY) -m pymavlink.tools.mavgen --lang=C --wire-protocol=2.0 --output=$(GEN)/mavlink \
+	  "$$($(VPY) -c 'import pymavlink, os; print(os.path.join(os.path.dirname(pymavlink.__file__), "dialects", "v20", "common.xml"))')" >/dev/null
+	@touch $@
+
+$(CAN_GEN_OBJ): $(CAN_GEN_C) $(CAN_GEN_H) | deps-build
+	@mkdir -p $(@D)
+	$(CC) $(WARNINGS) $(OPT) -I$(GEN)/can -c $< -o $@
+
+$(CAN_GEN_OBJ_SAN): $(CAN_GEN_C) $(CAN_GEN_H) | deps-build
+	@mkdir -p $(@D)
+	$(CC) $(WARNINGS) -O1 -g $(SAN) -I$(GEN)/can -c $< -o $@
+
+# ------------------------------------------------ platform and the firmware
+
+$(BUILD)/obj/platform/%.o: firmware/src/platform/%.c $(CORE_HDR) $(PLATFORM_HDR) $(CAN_GEN_H) $(MAVLINK_STAMP) | deps-build
+	@mkdir -p $(@D)
+	$(CC) $(WARNINGS) $(OPT) $(PLATFORM_INCLUDES) -c $< -o $@
+
+$(BUILD)/san/obj/platform/%.o: firmware/src/platform/%.c $(CORE_HDR) $(PLATFORM_HDR) $(CAN_GEN_H) $(MAVLINK_STAMP) | deps-build
+	@mkdir -p $(@D)
+	$(CC) $(WARNINGS) -O1 -g $(SAN) $(PLATFORM_INCLUDES) -c $< -o $@
+
+$(BUILD)/librins_platform.a: $(PLATFORM_OBJ) $(CAN_GEN_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+# The virtual target: the platform main loop around the same core objects
+# the SIL library is made of (so HIL and SIL compute the same bits).
+$(BUILD)/rins-fw: firmware/src/platform/main.c $(BUILD)/librins_platform.a $(BUILD)/librins_core.a
+	$(CC) $(WARNINGS) $(OPT) $(PLATFORM_INCLUDES) $< $(BUILD)/librins_platform.a $(BUILD)/librins_core.a -lm -o $@
+
+# A host tool for tests: packs and unpacks DBC messages with the generated code.
+$(BUILD)/dbc-roundtrip: tools/dbc_roundtrip.c $(CAN_GEN_OBJ) $(CAN_GEN_H)
+	$(CC) $(WARNINGS) $(OPT) -I$(GEN)/can $< $(CAN_GEN_OBJ) -o $@
+
 # ----------------------------------------------------------------- C tests
 
-$(BUILD)/tests/%: tests/c/%.c tests/c/test_support.h $(BUILD)/librins_core.a | deps-test
+$(BUILD)/tests/%: tests/c/%.c tests/c/test_support.h $(BUILD)/librins_platform.a $(BUILD)/librins_core.a | deps-test
 	@mkdir -p $(@D)
-	$(CC) $(WARNINGS) -Wno-missing-prototypes $(OPT) $(INCLUDES) $< $(BUILD)/librins_core.a -lcmocka -lm -o $@
+	$(CC) $(WARNINGS) -Wno-missing-prototypes $(OPT) $(PLATFORM_INCLUDES) $< $(BUILD)/librins_platform.a $(BUILD)/librins_core.a -lcmocka -lm -o $@
 
 $(BUILD)/san/obj/core/%.o: firmware/src/core/%.c $(CORE_HDR) | deps-build
 	@mkdir -p $(@D)
 	$(CC) $(WARNINGS) -O1 -g $(SAN) $(INCLUDES) -c $< -o $@
 
-$(BUILD)/san/tests/%: tests/c/%.c tests/c/test_support.h $(CORE_OBJ_SAN) | deps-test
+$(BUILD)/san/tests/%: tests/c/%.c tests/c/test_support.h $(CORE_OBJ_SAN) $(PLATFORM_OBJ_SAN) $(CAN_GEN_OBJ_SAN) | deps-test
 	@mkdir -p $(@D)
-	$(CC) $(WARNINGS) -Wno-missing-prototypes -O1 -g $(SAN) $(INCLUDES) $< $(CORE_OBJ_SAN) -lcmocka -lm -o $@
+	$(CC) $(WARNINGS) -Wno-missing-prototypes -O1 -g $(SAN) $(PLATFORM_INCLUDES) $< $(PLATFORM_OBJ_SAN) $(CAN_GEN_OBJ_SAN) $(CORE_OBJ_SAN) -lcmocka -lm -o $@
 
 test-c: $(addprefix $(BUILD)/tests/,$(C_TESTS))
 	@set -e; for t in $^; do echo "== $$t"; $$t; done
@@ -104,7 +165,7 @@ test-c-san: $(addprefix $(BUILD)/san/tests/,$(C_TESTS))
 
 # ------------------------------------------------------------ Python tests
 
-test-py: $(VENV)/.stamp $(BUILD)/librins.so
+test-py: $(VENV)/.stamp $(BUILD)/librins.so $(BUILD)/rins-fw $(BUILD)/dbc-roundtrip
 	$(VPY) -m pytest -q
 
 # -------------------------------------------------------------------- MCU

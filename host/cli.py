@@ -217,12 +217,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .analysis import experiment
 
     experiment.add_parser(sub)
-    try:
-        from .link import hil
-    except ImportError:  # the HIL link needs its generated pieces; a plain SIL install works without
-        hil = None
-    if hil is not None:
-        hil.add_parser(sub)
+    from .link import hil
+
+    hil.add_parser(sub)
     return parser
 
 

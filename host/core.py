@@ -96,6 +96,7 @@ class Solution(ctypes.Structure):
         ("pitch_rad", ctypes.c_double),
         ("yaw_rad", ctypes.c_double),
         ("encoder_angle_rad", ctypes.c_double),
+        ("encoder_rate_rad_s", ctypes.c_double),
         ("omega_is_s_rad_s", _c_double3),
         ("f_s_m_s2", _c_double3),
         ("health", ctypes.c_uint32),
@@ -276,3 +277,62 @@ class Navigator:
         if code != RINS_OK:
             raise RuntimeError(f"rins_sil_run failed: {status_field(code)} ({code})")
         return RunResult(out[: tally.outputs], int(tally.steps), int(tally.samples_rejected), int(tally.encoder_rejected))
+
+
+class TelemetryOrigin(ctypes.Structure):
+    """rins_telemetry_origin_t."""
+
+    _fields_ = [("latitude_rad", ctypes.c_double), ("longitude_rad", ctypes.c_double), ("height_m", ctypes.c_double)]
+
+
+class Telemetry(ctypes.Structure):
+    """rins_telemetry_t: a solution in MAVLink's units and frames."""
+
+    _fields_ = [
+        ("time_boot_ms", ctypes.c_uint32),
+        ("roll_rad", ctypes.c_float),
+        ("pitch_rad", ctypes.c_float),
+        ("yaw_rad", ctypes.c_float),
+        ("roll_rate_rad_s", ctypes.c_float),
+        ("pitch_rate_rad_s", ctypes.c_float),
+        ("yaw_rate_rad_s", ctypes.c_float),
+        ("q_frd_ned", ctypes.c_float * 4),
+        ("lat_e7", ctypes.c_int32),
+        ("lon_e7", ctypes.c_int32),
+        ("alt_mm", ctypes.c_int32),
+        ("relative_alt_mm", ctypes.c_int32),
+        ("vx_cm_s", ctypes.c_int16),
+        ("vy_cm_s", ctypes.c_int16),
+        ("vz_cm_s", ctypes.c_int16),
+        ("heading_cdeg", ctypes.c_uint16),
+        ("x_m", ctypes.c_float),
+        ("y_m", ctypes.c_float),
+        ("z_m", ctypes.c_float),
+        ("vx_m_s", ctypes.c_float),
+        ("vy_m_s", ctypes.c_float),
+        ("vz_m_s", ctypes.c_float),
+        ("acc_frd_m_s2", ctypes.c_float * 3),
+        ("gyro_frd_rad_s", ctypes.c_float * 3),
+        ("turntable_angle_deg", ctypes.c_float),
+        ("turntable_rate_deg_s", ctypes.c_float),
+    ]
+
+
+TELEMETRY_DTYPE = np.dtype(Telemetry)
+
+
+def telemetry(solutions: np.ndarray, origin: tuple[float, float, float]) -> np.ndarray:
+    """The core's own conversion (rins_telemetry_compute) of solutions to what
+    MAVLink carries, so that SIL results compare bit for bit with the firmware's."""
+    lib = load_library()
+    fn = lib.rins_telemetry_compute
+    fn.argtypes = [ctypes.c_void_p, ctypes.POINTER(TelemetryOrigin), ctypes.c_void_p]
+    fn.restype = None
+    sols = np.ascontiguousarray(solutions, dtype=SOLUTION_DTYPE)
+    out = np.zeros(sols.shape[0], dtype=TELEMETRY_DTYPE)
+    o = TelemetryOrigin(*origin)
+    base_in = sols.ctypes.data
+    base_out = out.ctypes.data
+    for i in range(sols.shape[0]):
+        fn(base_in + i * SOLUTION_DTYPE.itemsize, ctypes.byref(o), base_out + i * TELEMETRY_DTYPE.itemsize)
+    return out

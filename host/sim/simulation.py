@@ -30,6 +30,7 @@ class SimChunk:
     output_steps: np.ndarray  # absolute step numbers of the outputs in this chunk
     truth: TruthState  # at the output instants
     theta_rad: np.ndarray  # true turntable angle at the output instants
+    table_rate_rad_s: np.ndarray | None = None  # (n,) true turntable rate at the sample instants
     ideal_dtheta: np.ndarray | None = None  # (n, 3) perfect increments, when asked for
     ideal_dv: np.ndarray | None = None
 
@@ -42,7 +43,7 @@ class Simulation:
     """Streams a scenario in chunks of `chunk_steps` samples."""
 
     def __init__(self, scenario: Scenario, chunk_steps: int = 50_000, output_every: int | None = None,
-                 keep_ideal: bool = False):
+                 keep_ideal: bool = False, turntable_source=None):
         self.scenario = scenario
         self.step_s = scenario.step_s
         self.n_steps = scenario.n_steps
@@ -50,7 +51,10 @@ class Simulation:
         self.output_every = output_every or max(1, int(round(scenario.rate_hz / scenario.navigation.output_rate_hz)))
         self.keep_ideal = keep_ideal
         self.trajectory = make_trajectory(scenario.initial, scenario.trajectory, scenario.duration_s)
-        self.plan = SchemePlan(scenario.turntable, self.step_s)
+        # Where the table's per-step accelerations come from: the scenario's
+        # scheme (SIL), or anything with accelerations(first, n) and
+        # initial_angle_rad, such as the HIL command schedule.
+        self.plan = turntable_source if turntable_source is not None else SchemePlan(scenario.turntable, self.step_s)
         self.gyro, self.accel, encoder_rng = make_triads(scenario)
         self.encoder = Encoder(scenario.turntable, self.step_s, encoder_rng)
         self.turntable = TurntableState(self.plan.initial_angle_rad, 0.0)
@@ -60,7 +64,8 @@ class Simulation:
     def _read_initial_encoder(self) -> float:
         """The encoder reading the firmware initialises with (the table at rest
         before t = 0; with a negative delay the reading falls in step 1)."""
-        a1 = self.plan.accelerations(1, 1)
+        # (only a reading latched after t = 0, delay < 0, depends on step 1's motion)
+        a1 = self.plan.accelerations(1, 1) if self.scenario.turntable.encoder_delay_s < 0 else np.zeros(1)
         th = np.array([float(self.turntable.theta_rad)])
         om = np.array([0.0])
         return float(self.encoder.read(th, om, np.zeros(1), th, om, a1)[0])
@@ -73,10 +78,11 @@ class Simulation:
         k = 1
         while k <= self.n_steps:
             n = min(self.chunk_steps, self.n_steps - k + 1)
-            yield self._chunk(k, n)
+            yield self.chunk(k, n)
             k += n
 
-    def _chunk(self, first: int, n: int) -> SimChunk:
+    def chunk(self, first: int, n: int) -> SimChunk:
+        """Steps first .. first + n - 1; chunks must be asked for in order."""
         step = self.step_s
         accel_all = self.plan.accelerations(first, n + 1)  # one extra: the step after the chunk
         accel = accel_all[:n]
@@ -108,6 +114,7 @@ class Simulation:
             output_steps=out_steps,
             truth=truth,
             theta_rad=theta_end[out_mask],
+            table_rate_rad_s=omega_end,
             ideal_dtheta=dtheta.T.copy() if self.keep_ideal else None,
             ideal_dv=dv.T.copy() if self.keep_ideal else None,
         )

@@ -208,10 +208,17 @@ def angle_at(theta_prev: np.ndarray, omega_prev: np.ndarray, accel: np.ndarray, 
     return theta_prev + omega_prev * tau + 0.5 * accel * tau * tau
 
 
+# The encoder is a 32-bit absolute encoder: 2^32 counts a turn, the
+# resolution of the TT_ENCODER message; every reading is a whole count.
+ENCODER_COUNTS = 2**32
+ENCODER_RAD_PER_COUNT = TWO_PI / ENCODER_COUNTS
+
+
 class Encoder:
     """Encoder reading: the angle `delay` before the sample instant, plus a
-    constant error (bias), white noise, and quantisation to the resolution;
-    reported in [0, 2 pi)."""
+    constant error (bias), white noise, and quantisation to the resolution,
+    then to the encoder's own 2^-32 turn; reported in [0, 2 pi) as
+    count * 2 pi / 2^32 (the firmware computes the same from the count)."""
 
     def __init__(self, config: TurntableConfig, step_s: float, rng: np.random.Generator):
         self.config = config
@@ -234,4 +241,10 @@ class Encoder:
             reading = reading + c.encoder_noise_rad * self.rng.standard_normal(np.shape(true))
         if c.encoder_resolution_rad > 0.0:
             reading = np.floor(reading / c.encoder_resolution_rad + 0.5) * c.encoder_resolution_rad
-        return np.mod(reading, TWO_PI)
+        counts = np.mod(np.floor(np.mod(reading, TWO_PI) / ENCODER_RAD_PER_COUNT + 0.5), ENCODER_COUNTS)
+        return counts * ENCODER_RAD_PER_COUNT
+
+
+def encoder_counts(angle_rad: np.ndarray) -> np.ndarray:
+    """The integer counts of readings made by Encoder.read (exact inverse)."""
+    return np.mod(np.floor(np.asarray(angle_rad) / ENCODER_RAD_PER_COUNT + 0.5), ENCODER_COUNTS).astype(np.uint32)

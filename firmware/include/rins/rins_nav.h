@@ -85,6 +85,7 @@ typedef struct {
     double pitch_rad;
     double yaw_rad;                 /**< heading clockwise from north, (-pi, pi] */
     double encoder_angle_rad;       /**< encoder angle at the step's end, wrapped to [0, 2 pi) */
+    double encoder_rate_rad_s;      /**< turntable rate from the last two encoder readings */
     double omega_is_s_rad_s[3];     /**< last compensated angular rate in s (increment / step) */
     double f_s_m_s2[3];             /**< last compensated specific force in s (increment / step) */
     uint32_t health;                /**< RINS_HEALTH_* bits */

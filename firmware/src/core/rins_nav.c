@@ -378,6 +378,7 @@ void rins_nav_get_solution(const rins_nav_t *nav, rins_solution_t *solution)
     c_b_n = rins_dcm_from_quat(q_b_n);
     rins_euler_from_dcm_enu(&c_b_n, &solution->roll_rad, &solution->pitch_rad, &solution->yaw_rad);
     solution->encoder_angle_rad = nav->encoder_angle_rad;
+    solution->encoder_rate_rad_s = nav->encoder_rate_step_rad * inv_step;
 
     solution->omega_is_s_rad_s[0] = nav->dtheta_previous_s.x * inv_step;
     solution->omega_is_s_rad_s[1] = nav->dtheta_previous_s.y * inv_step;

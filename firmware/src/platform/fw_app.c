@@ -1,0 +1,656 @@
+/*
+ * fw_app.c — the virtual target's application logic (see fw_app.h).
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include "fw_app.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "rins_can_db.h"
+
+#define PI 3.14159265358979323846
+#define TWO_PI (2.0 * PI)
+/* The encoder's 32-bit absolute count covers one turn. */
+#define ENCODER_RAD_PER_COUNT (TWO_PI / 4294967296.0)
+/* "no value": the core holds or extrapolates (NAN itself is a float). */
+#define NOT_A_NUMBER ((double)NAN)
+
+#define MAV_SEVERITY_WARNING 4u
+#define MAV_SEVERITY_NOTICE 5u
+#define MAV_SEVERITY_INFO 6u
+#define MAV_RESULT_ACCEPTED 0u
+#define MAV_RESULT_DENIED 2u
+#define MAV_RESULT_UNSUPPORTED 3u
+#define MAV_RESULT_FAILED 4u
+
+/* ------------------------------------------------------------ the outbox */
+
+static void out_frame(fw_app_t *app, fw_outbox_t *out, uint32_t id, const uint8_t *data, uint8_t len)
+{
+    rins_can_frame_t *f;
+    if (out->n_frames >= FW_OUTBOX_FRAMES) {
+        ++out->overflow;
+        ++app->counters.outbox_overflow;
+        return;
+    }
+    f = &out->frames[out->n_frames++];
+    memset(f, 0, sizeof *f);
+    f->id = id;
+    f->fd = 1u;
+    f->brs = 1u;
+    f->len = len;
+    memcpy(f->data, data, len);
+}
+
+static void out_text(fw_app_t *app, fw_outbox_t *out, uint8_t severity, const char *text)
+{
+    fw_text_t *t;
+    if (out->n_texts >= FW_OUTBOX_TEXTS) {
+        ++out->overflow;
+        ++app->counters.outbox_overflow;
+        return;
+    }
+    t = &out->texts[out->n_texts++];
+    t->severity = severity;
+    (void)snprintf(t->text, sizeof t->text, "%s", text);
+}
+
+/* A fault: flag it for this step and the next ack, announce it once per run. */
+static void fault(fw_app_t *app, fw_outbox_t *out, uint16_t bit, const char *text)
+{
+    app->faults_step = (uint16_t)(app->faults_step | bit);
+    app->faults_since_ack = (uint16_t)(app->faults_since_ack | bit);
+    if ((app->faults_announced & bit) == 0u) {
+        app->faults_announced = (uint16_t)(app->faults_announced | bit);
+        out_text(app, out, MAV_SEVERITY_WARNING, text);
+    }
+}
+
+/* ----------------------------------------------------------------- frames */
+
+static void send_ack(fw_app_t *app, fw_outbox_t *out, uint32_t seq)
+{
+    struct rins_can_db_fw_ack_t ack;
+    uint8_t data[RINS_CAN_DB_FW_ACK_LENGTH];
+    rins_solution_t sol;
+    rins_nav_get_solution(&app->nav, &sol);
+    ack.seq = seq;
+    ack.health = (uint16_t)((sol.health & 0xFFu) | ((uint32_t)(app->faults_step | app->faults_since_ack) & 0xFFu) << 8);
+    ack.faults = app->faults_since_ack;
+    if (rins_can_db_fw_ack_pack(data, &ack, sizeof data) > 0) {
+        out_frame(app, out, RINS_CAN_DB_FW_ACK_FRAME_ID, data, (uint8_t)sizeof data);
+    }
+    app->faults_since_ack = 0u;
+}
+
+static void tt_command_frame(uint32_t seq, const rins_turntable_command_t *cmd, uint8_t data[RINS_CAN_DB_TT_COMMAND_LENGTH])
+{
+    struct rins_can_db_tt_command_t m;
+    m.seq = seq;
+    m.mode = (uint8_t)cmd->mode;
+    m.rate = cmd->rate_rad_s;
+    m.angle = cmd->angle_rad;
+    (void)rins_can_db_tt_command_pack(data, &m, RINS_CAN_DB_TT_COMMAND_LENGTH);
+}
+
+void fw_app_status_frames(fw_app_t *app, fw_outbox_t *out)
+{
+    struct rins_can_db_fw_status_t s;
+    struct rins_can_db_fw_status2_t s2;
+    uint8_t data[RINS_CAN_DB_FW_STATUS_LENGTH];
+    uint8_t data2[RINS_CAN_DB_FW_STATUS2_LENGTH];
+    const fw_counters_t *c = &app->counters;
+    s.imu_received = c->imu_received;
+    s.imu_missing = c->imu_missing;
+    s.imu_duplicate = c->imu_duplicate;
+    s.imu_out_of_order = c->imu_out_of_order;
+    s.encoder_stale = c->encoder_stale;
+    s.encoder_jump = c->encoder_jump;
+    s.unknown_frames = c->unknown_frames;
+    s.malformed_frames = c->malformed_frames;
+    s2.imu_timeouts = c->imu_timeouts;
+    s2.steps = c->steps;
+    s2.frames_sent = c->frames_sent;
+    s2.samples_rejected = c->samples_rejected;
+    if (rins_can_db_fw_status_pack(data, &s, sizeof data) > 0) {
+        out_frame(app, out, RINS_CAN_DB_FW_STATUS_FRAME_ID, data, (uint8_t)sizeof data);
+    }
+    if (rins_can_db_fw_status2_pack(data2, &s2, sizeof data2) > 0) {
+        out_frame(app, out, RINS_CAN_DB_FW_STATUS2_FRAME_ID, data2, (uint8_t)sizeof data2);
+    }
+}
+
+/* ---------------------------------------------------------------- set-up */
+
+static uint32_t period_steps(double step_s, double hz)
+{
+    double n;
+    if (!(hz > 0.0)) {
+        return 0u;
+    }
+    n = floor(1.0 / (hz * step_s) + 0.5);
+    return (n < 1.0) ? 1u : (uint32_t)n;
+}
+
+static void describe(int code, const char *what, int index, char *error, size_t size)
+{
+    if (index >= 0) {
+        (void)snprintf(error, size, "%s[%d]: out of range; allowed: %s", rins_status_field(code), index,
+                       rins_status_range(code));
+    } else {
+        (void)snprintf(error, size, "%s: %s; allowed: %s", rins_status_field(code), what, rins_status_range(code));
+    }
+}
+
+int fw_app_init(fw_app_t *app, const fw_config_t *config, char *error, size_t error_size)
+{
+    int rc;
+    rins_turntable_command_t first;
+    uint8_t data[RINS_CAN_DB_TT_COMMAND_LENGTH];
+    struct rins_can_db_fw_ack_t ack;
+    uint8_t ack_data[RINS_CAN_DB_FW_ACK_LENGTH];
+
+    memset(app, 0, sizeof *app);
+    app->config = *config;
+    rc = rins_nav_init(&app->nav, &config->nav);
+    if (rc != RINS_OK) {
+        describe(rc, "out of range", rins_nav_config_error_index(&app->nav), error, error_size);
+        return -1;
+    }
+    rc = rins_rotation_init(&app->rotation, &config->rotation);
+    if (rc != RINS_OK) {
+        describe(rc, "out of range", -1, error, error_size);
+        return -1;
+    }
+    app->origin.latitude_rad = config->nav.latitude_rad;
+    app->origin.longitude_rad = config->nav.longitude_rad;
+    app->origin.height_m = config->nav.height_m;
+    app->every_attitude = period_steps(config->nav.step_s, config->telemetry.attitude_hz);
+    app->every_position = period_steps(config->nav.step_s, config->telemetry.position_hz);
+    app->every_imu = period_steps(config->nav.step_s, config->telemetry.imu_hz);
+    app->every_turntable = period_steps(config->nav.step_s, config->telemetry.turntable_hz);
+    app->every_status = period_steps(config->nav.step_s, config->telemetry.status_hz);
+    app->every_can_status = period_steps(config->nav.step_s, 1.0 / config->link.status_period_s);
+
+    /* The scheme's first command, issued at step 0 from the initial encoder angle. */
+    if (rins_rotation_update(&app->rotation, 0.0, config->nav.encoder_angle_rad, &first) == 0) {
+        first = rins_rotation_last_command(&app->rotation);
+    }
+    tt_command_frame(0u, &first, data);
+    memset(&app->hello[0], 0, sizeof app->hello);
+    app->hello[0].id = RINS_CAN_DB_TT_COMMAND_FRAME_ID;
+    app->hello[0].fd = 1u;
+    app->hello[0].brs = 1u;
+    app->hello[0].len = (uint8_t)sizeof data;
+    memcpy(app->hello[0].data, data, sizeof data);
+    ack.seq = 0u;
+    ack.health = 0u;
+    ack.faults = 0u;
+    (void)rins_can_db_fw_ack_pack(ack_data, &ack, sizeof ack_data);
+    app->hello[1].id = RINS_CAN_DB_FW_ACK_FRAME_ID;
+    app->hello[1].fd = 1u;
+    app->hello[1].brs = 1u;
+    app->hello[1].len = (uint8_t)sizeof ack_data;
+    memcpy(app->hello[1].data, ack_data, sizeof ack_data);
+    return 0;
+}
+
+void fw_app_hello(const fw_app_t *app, fw_outbox_t *out)
+{
+    size_t i;
+    for (i = 0u; i < 2u && out->n_frames < FW_OUTBOX_FRAMES; ++i) {
+        out->frames[out->n_frames++] = app->hello[i];
+    }
+}
+
+/* --------------------------------------------------------------- stepping */
+
+static double wrap_pi(double a)
+{
+    while (a > PI) {
+        a -= TWO_PI;
+    }
+    while (a <= -PI) {
+        a += TWO_PI;
+    }
+    return a;
+}
+
+/* The encoder angle to use for sample seq, or NaN (the core extrapolates). */
+static double encoder_for(fw_app_t *app, uint32_t seq, fw_outbox_t *out)
+{
+    double angle;
+    if (!app->encoder_valid || app->encoder_seq != seq) {
+        ++app->encoder_missed;
+        if (app->encoder_missed >= app->config.link.encoder_stale_steps) {
+            ++app->counters.encoder_stale;
+            fault(app, out, FW_FAULT_ENCODER_STALE, "turntable encoder stale: extrapolating");
+        }
+        return NOT_A_NUMBER;
+    }
+    app->encoder_missed = 0u;
+    if ((app->encoder_status & 0x01u) != 0u) {
+        ++app->counters.encoder_faults;
+        fault(app, out, FW_FAULT_ENCODER_FAULT, "turntable reports an encoder fault");
+        return NOT_A_NUMBER;
+    }
+    angle = app->encoder_angle_rad;
+    if (app->have_used_encoder && fabs(wrap_pi(angle - app->last_used_encoder_rad)) > app->config.link.encoder_jump_rad) {
+        ++app->counters.encoder_jump;
+        fault(app, out, FW_FAULT_ENCODER_JUMP, "turntable encoder jumped: reading rejected");
+        return NOT_A_NUMBER;
+    }
+    app->last_used_encoder_rad = angle;
+    app->have_used_encoder = 1;
+    return angle;
+}
+
+static void telemetry_due(fw_app_t *app, fw_outbox_t *out)
+{
+    const uint32_t k = app->counters.steps;
+    uint32_t kinds = 0u;
+    fw_telemetry_item_t *item;
+    rins_solution_t sol;
+    if (app->every_attitude != 0u && k % app->every_attitude == 0u) {
+        kinds |= FW_TEL_ATTITUDE;
+    }
+    if (app->every_position != 0u && k % app->every_position == 0u) {
+        kinds |= FW_TEL_POSITION;
+    }
+    if (app->every_imu != 0u && k % app->every_imu == 0u) {
+        kinds |= FW_TEL_IMU;
+    }
+    if (app->every_turntable != 0u && k % app->every_turntable == 0u) {
+        kinds |= FW_TEL_TURNTABLE;
+    }
+    if (app->every_status != 0u && k % app->every_status == 0u) {
+        kinds |= FW_TEL_STATUS;
+    }
+    if (kinds == 0u) {
+        return;
+    }
+    if (out->n_telemetry >= FW_OUTBOX_TELEMETRY) {
+        ++out->overflow;
+        ++app->counters.outbox_overflow;
+        return;
+    }
+    item = &out->telemetry[out->n_telemetry++];
+    item->kinds = kinds;
+    rins_nav_get_solution(&app->nav, &sol);
+    rins_telemetry_compute(&sol, &app->origin, &item->telemetry);
+    /* Simulated time counts every step since start, across navigation resets. */
+    item->telemetry.time_boot_ms = (uint32_t)((double)k * app->config.nav.step_s * 1000.0 + 0.5);
+}
+
+/* One navigation step for sample seq; counts == NULL fills a missing sample. */
+static void step(fw_app_t *app, uint32_t seq, const double *gyro, const double *accel, double encoder, fw_outbox_t *out)
+{
+    rins_imu_sample_t sample;
+    rins_turntable_command_t command;
+    int i;
+    int rc;
+    double time_s;
+    for (i = 0; i < 3; ++i) {
+        sample.gyro_counts[i] = (gyro != NULL) ? gyro[i] : NOT_A_NUMBER;
+        sample.accel_counts[i] = (accel != NULL) ? accel[i] : NOT_A_NUMBER;
+    }
+    sample.encoder_angle_rad = encoder;
+    rc = rins_nav_step(&app->nav, &sample);
+    if (rc == RINS_ERR_SAMPLE_NOT_FINITE || rc == RINS_ERR_SAMPLE_OUT_OF_RANGE) {
+        ++app->counters.samples_rejected;
+    }
+    ++app->counters.steps;
+    app->last_seq = seq;
+    time_s = (double)app->counters.steps * app->config.nav.step_s;
+    {
+        rins_solution_t sol;
+        rins_nav_get_solution(&app->nav, &sol);
+        if (rins_rotation_update(&app->rotation, time_s, sol.encoder_angle_rad, &command) != 0) {
+            uint8_t data[RINS_CAN_DB_TT_COMMAND_LENGTH];
+            tt_command_frame(seq, &command, data);
+            out_frame(app, out, RINS_CAN_DB_TT_COMMAND_FRAME_ID, data, (uint8_t)sizeof data);
+        }
+    }
+    telemetry_due(app, out);
+    if (app->every_can_status != 0u && app->counters.steps % app->every_can_status == 0u) {
+        fw_app_status_frames(app, out);
+    }
+}
+
+static void on_imu(fw_app_t *app, const struct rins_can_db_imu_sample_t *m, fw_outbox_t *out, uint32_t *steps)
+{
+    const double gyro[3] = {(double)m->dtheta_1, (double)m->dtheta_2, (double)m->dtheta_3};
+    const double accel[3] = {(double)m->dv_1, (double)m->dv_2, (double)m->dv_3};
+    const uint32_t seq = m->seq;
+    ++app->counters.imu_received;
+    if (!app->started) {
+        app->started = 1;
+        if (seq != 1u) {
+            ++app->counters.resyncs;
+            fault(app, out, FW_FAULT_RESYNC, "IMU stream starts past sample 1: resynchronised");
+        }
+        app->last_seq = seq - 1u;
+    }
+    if (seq == app->last_seq) {
+        ++app->counters.imu_duplicate;
+        fault(app, out, FW_FAULT_IMU_DUPLICATE, "IMU sample repeated: dropped");
+        send_ack(app, out, app->last_seq);
+        return;
+    }
+    if ((uint32_t)(seq - app->last_seq) > 0x80000000u) {
+        ++app->counters.imu_out_of_order;
+        fault(app, out, FW_FAULT_IMU_OUT_OF_ORDER, "IMU sample out of order: dropped");
+        return;
+    }
+    if (seq - app->last_seq > 1u) {
+        const uint32_t gap = seq - app->last_seq - 1u;
+        if (gap > app->config.link.max_gap_steps) {
+            ++app->counters.resyncs;
+            fault(app, out, FW_FAULT_RESYNC, "IMU sequence jumped: resynchronised");
+            app->last_seq = seq - 1u;
+        } else {
+            uint32_t j;
+            fault(app, out, FW_FAULT_IMU_GAP, "IMU samples missing: held the last increments");
+            for (j = app->last_seq + 1u; j != seq; ++j) {
+                ++app->counters.imu_missing;
+                step(app, j, NULL, NULL, NOT_A_NUMBER, out);
+                ++*steps;
+            }
+        }
+    }
+    if ((m->status & 0x03u) != 0u) {
+        ++app->counters.imu_saturated;
+        fault(app, out, FW_FAULT_IMU_SATURATED, "IMU count saturated");
+    }
+    step(app, seq, gyro, accel, encoder_for(app, seq, out), out);
+    ++*steps;
+    send_ack(app, out, seq);
+    app->faults_step = 0u;
+}
+
+static int length_ok(const rins_can_frame_t *frame, size_t expected)
+{
+    return frame->fd != 0u && frame->len == expected;
+}
+
+uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double now_s, fw_outbox_t *out)
+{
+    uint32_t steps = 0u;
+    if (frame->extended != 0u) {
+        ++app->counters.unknown_frames;
+        fault(app, out, FW_FAULT_UNKNOWN_FRAME, "unknown CAN frame (extended id) ignored");
+        return 0u;
+    }
+    switch (frame->id) {
+    case RINS_CAN_DB_IMU_SAMPLE_FRAME_ID: {
+        struct rins_can_db_imu_sample_t m;
+        if (!length_ok(frame, RINS_CAN_DB_IMU_SAMPLE_LENGTH) ||
+            rins_can_db_imu_sample_unpack(&m, frame->data, frame->len) != 0) {
+            break;
+        }
+        app->last_imu_wall_s = now_s;
+        app->timeout_active = 0;
+        on_imu(app, &m, out, &steps);
+        return steps;
+    }
+    case RINS_CAN_DB_TT_ENCODER_FRAME_ID: {
+        struct rins_can_db_tt_encoder_t m;
+        if (!length_ok(frame, RINS_CAN_DB_TT_ENCODER_LENGTH) ||
+            rins_can_db_tt_encoder_unpack(&m, frame->data, frame->len) != 0) {
+            break;
+        }
+        app->encoder_valid = 1;
+        app->encoder_seq = m.seq;
+        app->encoder_status = m.status;
+        app->encoder_angle_rad = (double)m.angle * ENCODER_RAD_PER_COUNT;
+        return 0u;
+    }
+    case RINS_CAN_DB_HOST_CONTROL_FRAME_ID: {
+        struct rins_can_db_host_control_t m;
+        char text[FW_TEXT_LEN + 1];
+        if (!length_ok(frame, RINS_CAN_DB_HOST_CONTROL_LENGTH) ||
+            rins_can_db_host_control_unpack(&m, frame->data, frame->len) != 0) {
+            break;
+        }
+        if (m.command == 2u && !app->ended) {
+            /* End of run: fill what is missing up to the last sample sent. */
+            if (app->started && m.last_seq > app->last_seq && m.last_seq - app->last_seq <= app->config.link.max_gap_steps) {
+                uint32_t j;
+                fault(app, out, FW_FAULT_IMU_GAP, "IMU samples missing: held the last increments");
+                for (j = app->last_seq + 1u; j != m.last_seq + 1u; ++j) {
+                    ++app->counters.imu_missing;
+                    step(app, j, NULL, NULL, NOT_A_NUMBER, out);
+                    ++steps;
+                }
+            }
+            app->ended = 1;
+            fw_app_status_frames(app, out);
+            (void)snprintf(text, sizeof text, "run ended: %lu samples, %lu missing",
+                           (unsigned long)app->counters.imu_received, (unsigned long)app->counters.imu_missing);
+            out_text(app, out, MAV_SEVERITY_NOTICE, text);
+        } else if (m.command == 1u) {
+            out_text(app, out, MAV_SEVERITY_INFO, "run started");
+        }
+        return steps;
+    }
+    case RINS_CAN_DB_TT_COMMAND_FRAME_ID:
+    case RINS_CAN_DB_FW_ACK_FRAME_ID:
+    case RINS_CAN_DB_FW_STATUS_FRAME_ID:
+    case RINS_CAN_DB_FW_STATUS2_FRAME_ID:
+        /* Our own messages coming back (a bus with loopback): not for us. */
+        return 0u;
+    default:
+        ++app->counters.unknown_frames;
+        fault(app, out, FW_FAULT_UNKNOWN_FRAME, "unknown CAN frame ignored");
+        return 0u;
+    }
+    ++app->counters.malformed_frames;
+    fault(app, out, FW_FAULT_MALFORMED_FRAME, "malformed CAN frame ignored");
+    return 0u;
+}
+
+void fw_app_poll(fw_app_t *app, double now_s, fw_outbox_t *out)
+{
+    if (!app->started || app->ended || app->timeout_active) {
+        return;
+    }
+    if (now_s - app->last_imu_wall_s > app->config.link.imu_timeout_s) {
+        app->timeout_active = 1;
+        ++app->counters.imu_timeouts;
+        fault(app, out, FW_FAULT_IMU_TIMEOUT, "IMU samples late (timeout)");
+        app->faults_step = 0u; /* flagged in the next ack and SYS_STATUS */
+    }
+}
+
+uint16_t fw_app_faults(const fw_app_t *app)
+{
+    return (uint16_t)(app->faults_step | app->faults_since_ack | (app->timeout_active ? FW_FAULT_IMU_TIMEOUT : 0u));
+}
+
+int fw_app_reset_navigation(fw_app_t *app)
+{
+    rins_nav_config_t cfg = app->config.nav;
+    rins_solution_t sol;
+    rins_nav_get_solution(&app->nav, &sol);
+    cfg.encoder_angle_rad = sol.encoder_angle_rad;
+    if (cfg.encoder_angle_rad > PI) {
+        cfg.encoder_angle_rad -= TWO_PI;
+    }
+    return (rins_nav_init(&app->nav, &cfg) == RINS_OK) ? 0 : -1;
+}
+
+/* ------------------------------------------------------------- parameters */
+
+typedef enum {
+    P_ROT_SCHEME,
+    P_ROT_RATE_DPS,
+    P_ROT_TURNS,
+    P_ROT_DWELL_S,
+    P_TEL_ATT_HZ,
+    P_TEL_POS_HZ,
+    P_TEL_IMU_HZ,
+    P_TEL_TT_HZ,
+    P_TEL_SYS_HZ,
+    P_COUNT
+} param_id_t;
+
+static const char *const param_names[P_COUNT] = {
+    "ROT_SCHEME", "ROT_RATE_DPS", "ROT_TURNS", "ROT_DWELL_S", "TEL_ATT_HZ",
+    "TEL_POS_HZ", "TEL_IMU_HZ", "TEL_TT_HZ", "TEL_SYS_HZ",
+};
+
+uint16_t fw_app_param_count(void)
+{
+    return (uint16_t)P_COUNT;
+}
+
+int fw_app_param_find(const char *name)
+{
+    int i;
+    for (i = 0; i < (int)P_COUNT; ++i) {
+        if (strncmp(name, param_names[i], FW_PARAM_NAME_LEN) == 0) {
+            return i;
+        }
+    }
+    return -1;
+}
+
+int fw_app_param_get(const fw_app_t *app, uint16_t index, char name[FW_PARAM_NAME_LEN + 1], float *value)
+{
+    const fw_config_t *c = &app->config;
+    if (index >= (uint16_t)P_COUNT) {
+        return -1;
+    }
+    (void)snprintf(name, FW_PARAM_NAME_LEN + 1, "%s", param_names[index]);
+    switch ((param_id_t)index) {
+    case P_ROT_SCHEME:
+        *value = (float)c->rotation.scheme;
+        break;
+    case P_ROT_RATE_DPS:
+        *value = (float)(c->rotation.rate_rad_s * 180.0 / PI);
+        break;
+    case P_ROT_TURNS:
+        *value = (float)c->rotation.turns_per_reversal;
+        break;
+    case P_ROT_DWELL_S:
+        *value = (float)c->rotation.dwell_s;
+        break;
+    case P_TEL_ATT_HZ:
+        *value = (float)c->telemetry.attitude_hz;
+        break;
+    case P_TEL_POS_HZ:
+        *value = (float)c->telemetry.position_hz;
+        break;
+    case P_TEL_IMU_HZ:
+        *value = (float)c->telemetry.imu_hz;
+        break;
+    case P_TEL_TT_HZ:
+        *value = (float)c->telemetry.turntable_hz;
+        break;
+    case P_TEL_SYS_HZ:
+        *value = (float)c->telemetry.status_hz;
+        break;
+    default:
+        return -1;
+    }
+    return 0;
+}
+
+static int restart_rotation(fw_app_t *app, const rins_rotation_config_t *cfg)
+{
+    rins_rotation_t fresh;
+    if (rins_rotation_init(&fresh, cfg) != RINS_OK) {
+        return -1;
+    }
+    app->config.rotation = *cfg;
+    app->rotation = fresh;
+    return 0;
+}
+
+int fw_app_param_set(fw_app_t *app, uint16_t index, float value)
+{
+    fw_config_t *c = &app->config;
+    const double v = (double)value;
+    const double max_hz = 1.0 / c->nav.step_s;
+    rins_rotation_config_t rot = c->rotation;
+    if (!isfinite(v)) {
+        return -1;
+    }
+    switch ((param_id_t)index) {
+    case P_ROT_SCHEME:
+        if (v != floor(v) || v < 0.0 || v > 3.0) {
+            return -1;
+        }
+        rot.scheme = (rins_rotation_scheme_t)(int)v;
+        return restart_rotation(app, &rot);
+    case P_ROT_RATE_DPS:
+        rot.rate_rad_s = v * PI / 180.0;
+        return restart_rotation(app, &rot);
+    case P_ROT_TURNS:
+        if (v != floor(v) || v < 1.0 || v > 1000.0) {
+            return -1;
+        }
+        rot.turns_per_reversal = (uint32_t)v;
+        return restart_rotation(app, &rot);
+    case P_ROT_DWELL_S:
+        rot.dwell_s = v;
+        return restart_rotation(app, &rot);
+    case P_TEL_ATT_HZ:
+    case P_TEL_POS_HZ:
+    case P_TEL_IMU_HZ:
+    case P_TEL_TT_HZ:
+    case P_TEL_SYS_HZ:
+        if (v < 0.0 || v > max_hz) {
+            return -1;
+        }
+        break;
+    default:
+        return -1;
+    }
+    switch ((param_id_t)index) {
+    case P_TEL_ATT_HZ:
+        c->telemetry.attitude_hz = v;
+        app->every_attitude = period_steps(c->nav.step_s, v);
+        break;
+    case P_TEL_POS_HZ:
+        c->telemetry.position_hz = v;
+        app->every_position = period_steps(c->nav.step_s, v);
+        break;
+    case P_TEL_IMU_HZ:
+        c->telemetry.imu_hz = v;
+        app->every_imu = period_steps(c->nav.step_s, v);
+        break;
+    case P_TEL_TT_HZ:
+        c->telemetry.turntable_hz = v;
+        app->every_turntable = period_steps(c->nav.step_s, v);
+        break;
+    default:
+        c->telemetry.status_hz = v;
+        app->every_status = period_steps(c->nav.step_s, v);
+        break;
+    }
+    return 0;
+}
+
+uint8_t fw_app_command(fw_app_t *app, uint16_t command, float param1, fw_outbox_t *out)
+{
+    if (command == FW_CMD_ROTATION) {
+        if (param1 != 0.0f && param1 != 1.0f) {
+            return MAV_RESULT_DENIED;
+        }
+        rins_rotation_set_running(&app->rotation, param1 == 1.0f);
+        out_text(app, out, MAV_SEVERITY_INFO, (param1 == 1.0f) ? "rotation started" : "rotation stopped");
+        return MAV_RESULT_ACCEPTED;
+    }
+    if (command == FW_CMD_NAV_RESET) {
+        if (fw_app_reset_navigation(app) != 0) {
+            return MAV_RESULT_FAILED;
+        }
+        out_text(app, out, MAV_SEVERITY_NOTICE, "navigation reset");
+        return MAV_RESULT_ACCEPTED;
+    }
+    return MAV_RESULT_UNSUPPORTED;
+}

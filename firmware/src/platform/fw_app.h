@@ -1,0 +1,190 @@
+/*
+ * fw_app.h — the virtual target's application: CAN frames in, navigation
+ * steps, turntable commands, acknowledgements, status and telemetry out.
+ *
+ * No I/O here: fw_app_on_frame() turns one received frame into work and
+ * fills an outbox (CAN frames to send, STATUSTEXT lines, telemetry due),
+ * which main.c sends.  That keeps the lock-step protocol and every fault
+ * rule testable without sockets.
+ *
+ * Lock-step protocol (docs/can.md): the simulator sends TT_ENCODER(k) then
+ * IMU_SAMPLE(k); each IMU sample is one navigation step, acknowledged by
+ * FW_ACK(k).  Before the first sample the firmware announces itself with
+ * TT_COMMAND(0) (its first turntable command) and FW_ACK(0), repeated until
+ * the first sample arrives.
+ *
+ * Faults, each detected, counted (FW_STATUS), flagged (FW_ACK.faults,
+ * SYS_STATUS) and announced once in STATUSTEXT, and survived:
+ *   IMU gap         samples missing: each is stepped with the previous
+ *                   increments (the core's hold) so the time base stays right;
+ *                   a jump beyond link.max_gap_steps resynchronises instead;
+ *   IMU duplicate   the same sequence again: dropped, re-acknowledged;
+ *   IMU out of order an older sequence: dropped;
+ *   IMU timeout     no sample for link.imu_timeout_s of wall time (late);
+ *   encoder stale   no TT_ENCODER for the sample: the core extrapolates;
+ *   encoder jump    a reading farther than link.encoder_jump_rad from the
+ *                   last one: rejected, the core extrapolates;
+ *   unknown frame   an identifier not in the DBC (for this node);
+ *   malformed frame a known identifier with the wrong length or not FD.
+ */
+#ifndef FW_APP_H
+#define FW_APP_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "fw_config.h"
+#include "rins/rins_nav.h"
+#include "rins/rins_rotation.h"
+#include "rins/rins_telemetry.h"
+#include "rins_can.h"
+
+/* Fault bits (FW_ACK.faults; docs/can.md). */
+#define FW_FAULT_IMU_GAP 0x0001u
+#define FW_FAULT_IMU_DUPLICATE 0x0002u
+#define FW_FAULT_IMU_OUT_OF_ORDER 0x0004u
+#define FW_FAULT_IMU_TIMEOUT 0x0008u
+#define FW_FAULT_ENCODER_STALE 0x0010u
+#define FW_FAULT_ENCODER_JUMP 0x0020u
+#define FW_FAULT_UNKNOWN_FRAME 0x0040u
+#define FW_FAULT_MALFORMED_FRAME 0x0080u
+#define FW_FAULT_IMU_SATURATED 0x0100u
+#define FW_FAULT_RESYNC 0x0200u
+#define FW_FAULT_ENCODER_FAULT 0x0400u
+#define FW_FAULT_COUNT 11
+
+/* What a telemetry item carries (MAVLink messages main.c sends for it). */
+#define FW_TEL_ATTITUDE 0x01u   /* ATTITUDE, ATTITUDE_QUATERNION */
+#define FW_TEL_POSITION 0x02u   /* GLOBAL_POSITION_INT, LOCAL_POSITION_NED */
+#define FW_TEL_IMU 0x04u        /* HIGHRES_IMU */
+#define FW_TEL_TURNTABLE 0x08u  /* NAMED_VALUE_FLOAT tt_angle, tt_rate */
+#define FW_TEL_STATUS 0x10u     /* HEARTBEAT, SYS_STATUS */
+
+#define FW_OUTBOX_FRAMES 64
+#define FW_OUTBOX_TEXTS 8
+#define FW_OUTBOX_TELEMETRY 4
+#define FW_TEXT_LEN 50
+
+typedef struct {
+    uint32_t kinds;  /* FW_TEL_* */
+    rins_telemetry_t telemetry;
+} fw_telemetry_item_t;
+
+typedef struct {
+    uint8_t severity;  /* MAV_SEVERITY_* */
+    char text[FW_TEXT_LEN + 1];
+} fw_text_t;
+
+/** Work for main.c after handling input.  Overflow is counted, not lost silently. */
+typedef struct {
+    rins_can_frame_t frames[FW_OUTBOX_FRAMES];
+    size_t n_frames;
+    fw_text_t texts[FW_OUTBOX_TEXTS];
+    size_t n_texts;
+    fw_telemetry_item_t telemetry[FW_OUTBOX_TELEMETRY];
+    size_t n_telemetry;
+    uint32_t overflow;
+} fw_outbox_t;
+
+typedef struct {
+    uint32_t imu_received;
+    uint32_t imu_missing;
+    uint32_t imu_duplicate;
+    uint32_t imu_out_of_order;
+    uint32_t imu_timeouts;
+    uint32_t imu_saturated;
+    uint32_t resyncs;
+    uint32_t encoder_stale;
+    uint32_t encoder_jump;
+    uint32_t encoder_faults;
+    uint32_t unknown_frames;
+    uint32_t malformed_frames;
+    uint32_t steps;
+    uint32_t samples_rejected;
+    uint32_t frames_sent;
+    uint32_t outbox_overflow;
+} fw_counters_t;
+
+typedef struct {
+    fw_config_t config;
+    rins_nav_t nav;
+    rins_rotation_t rotation;
+    rins_telemetry_origin_t origin;
+    /* sample sequence */
+    int started;
+    int ended;
+    uint32_t last_seq;
+    /* encoder */
+    int encoder_valid;
+    uint32_t encoder_seq;
+    uint32_t encoder_status;
+    double encoder_angle_rad;
+    int have_used_encoder;
+    double last_used_encoder_rad;
+    uint32_t encoder_missed;
+    /* turntable command issued before the first sample (re-sent until it starts) */
+    rins_can_frame_t hello[2];
+    /* faults */
+    uint16_t faults_step;       /* set while handling the current step */
+    uint16_t faults_since_ack;
+    uint16_t faults_announced;
+    int timeout_active;
+    double last_imu_wall_s;
+    /* periods in steps (0: off) */
+    uint32_t every_attitude;
+    uint32_t every_position;
+    uint32_t every_imu;
+    uint32_t every_turntable;
+    uint32_t every_status;
+    uint32_t every_can_status;
+    fw_counters_t counters;
+} fw_app_t;
+
+/** Validates the configuration (core and rotation init) and prepares the
+ *  start-up frames.  Returns 0, or -1 with "field: allowed range" in error. */
+int fw_app_init(fw_app_t *app, const fw_config_t *config, char *error, size_t error_size);
+
+/** The frames announcing the firmware before the first sample: TT_COMMAND(0), FW_ACK(0). */
+void fw_app_hello(const fw_app_t *app, fw_outbox_t *out);
+
+/** Handles one received CAN frame at wall time now_s; returns the navigation steps taken. */
+uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double now_s, fw_outbox_t *out);
+
+/** Checks the IMU timeout at wall time now_s. */
+void fw_app_poll(fw_app_t *app, double now_s, fw_outbox_t *out);
+
+/** Re-initialises the navigation from the configured initial state at the
+ *  current encoder angle (MAVLink navigation reset); the step count goes on. */
+int fw_app_reset_navigation(fw_app_t *app);
+
+/** FW_STATUS and FW_STATUS2 now (end of run, or on request). */
+void fw_app_status_frames(fw_app_t *app, fw_outbox_t *out);
+
+/** Link health for SYS_STATUS: faults active in the last step or since the last ack. */
+uint16_t fw_app_faults(const fw_app_t *app);
+
+/* ----------------------------------------------------------- parameters */
+
+#define FW_PARAM_NAME_LEN 16
+
+/** Number of MAVLink parameters. */
+uint16_t fw_app_param_count(void);
+
+/** Name (NUL-terminated, <= 16 chars) and value of parameter `index`; 0 or -1. */
+int fw_app_param_get(const fw_app_t *app, uint16_t index, char name[FW_PARAM_NAME_LEN + 1], float *value);
+
+/** Index of the parameter called `name`, or -1. */
+int fw_app_param_find(const char *name);
+
+/** Sets a parameter (rotation scheme and rate, telemetry rates); 0, or -1 if
+ *  the value is out of range (the parameter keeps its value). */
+int fw_app_param_set(fw_app_t *app, uint16_t index, float value);
+
+/* MAVLink commands (COMMAND_LONG): */
+#define FW_CMD_ROTATION 31010u  /* MAV_CMD_USER_1: param1 = 1 start, 0 stop the rotation scheme */
+#define FW_CMD_NAV_RESET 31011u /* MAV_CMD_USER_2: navigation reset */
+
+/** Executes a command; returns a MAV_RESULT (0 accepted, 2 denied, 3 unsupported, 4 failed). */
+uint8_t fw_app_command(fw_app_t *app, uint16_t command, float param1, fw_outbox_t *out);
+
+#endif /* FW_APP_H */

@@ -1,0 +1,358 @@
+/*
+ * fw_mavlink.c — MAVLink telemetry, parameters and commands over UDP (see fw_mavlink.h).
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include "fw_mavlink.h"
+
+#include <arpa/inet.h>
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+static int parse_target(const char *spec, struct sockaddr_in *addr)
+{
+    char host[64];
+    const char *rest;
+    const char *colon;
+    long port;
+    char *end = NULL;
+    size_t n;
+    if (strncmp(spec, "udp:", 4) != 0) {
+        return -1;
+    }
+    rest = spec + 4;
+    colon = strrchr(rest, ':');
+    if (colon == NULL) {
+        return -1;
+    }
+    n = (size_t)(colon - rest);
+    if (n == 0u || n >= sizeof host) {
+        return -1;
+    }
+    memcpy(host, rest, n);
+    host[n] = '\0';
+    port = strtol(colon + 1, &end, 10);
+    if (end == colon + 1 || *end != '\0' || port < 1 || port > 65535) {
+        return -1;
+    }
+    memset(addr, 0, sizeof *addr);
+    addr->sin_family = AF_INET;
+    addr->sin_port = htons((uint16_t)port);
+    return (inet_pton(AF_INET, host, &addr->sin_addr) == 1) ? 0 : -1;
+}
+
+int fw_mavlink_open(fw_mavlink_t *mav, const char *target_spec, const char *bind_host, uint16_t bind_port,
+                    uint8_t system_id, uint8_t component_id)
+{
+    struct sockaddr_in local;
+    memset(mav, 0, sizeof *mav);
+    mav->fd = -1;
+    mav->system_id = system_id;
+    mav->component_id = component_id;
+    if (parse_target(target_spec, &mav->target) != 0) {
+        errno = EINVAL;
+        return -1;
+    }
+    memset(&local, 0, sizeof local);
+    local.sin_family = AF_INET;
+    local.sin_port = htons(bind_port);
+    if (inet_pton(AF_INET, bind_host, &local.sin_addr) != 1) {
+        errno = EINVAL;
+        return -1;
+    }
+    mav->fd = socket(AF_INET, SOCK_DGRAM, 0);
+    if (mav->fd < 0) {
+        return -1;
+    }
+    if (bind(mav->fd, (const struct sockaddr *)&local, sizeof local) != 0) {
+        const int saved = errno;
+        (void)close(mav->fd);
+        mav->fd = -1;
+        errno = saved;
+        return -1;
+    }
+    return 0;
+}
+
+void fw_mavlink_close(fw_mavlink_t *mav)
+{
+    if (mav->fd >= 0) {
+        (void)close(mav->fd);
+        mav->fd = -1;
+    }
+}
+
+static void send_to(fw_mavlink_t *mav, const struct sockaddr_in *to, const mavlink_message_t *msg)
+{
+    uint8_t buf[MAVLINK_MAX_PACKET_LEN];
+    const uint16_t len = mavlink_msg_to_send_buffer(buf, msg);
+    if (sendto(mav->fd, buf, len, 0, (const struct sockaddr *)to, sizeof *to) == (ssize_t)len) {
+        ++mav->sent;
+    } else {
+        ++mav->send_errors;
+    }
+}
+
+static int same_address(const struct sockaddr_in *a, const struct sockaddr_in *b)
+{
+    return a->sin_port == b->sin_port && a->sin_addr.s_addr == b->sin_addr.s_addr;
+}
+
+/* The stream goes to the target, and to a GCS that has talked to us. */
+static void send_msg(fw_mavlink_t *mav, const mavlink_message_t *msg)
+{
+    send_to(mav, &mav->target, msg);
+    if (mav->have_peer && !same_address(&mav->peer, &mav->target)) {
+        send_to(mav, &mav->peer, msg);
+    }
+}
+
+/* A fixed-size MAVLink char field: zero-filled, not necessarily terminated. */
+static void fill_field(char *field, size_t size, const char *text)
+{
+    size_t n = strlen(text);
+    memset(field, 0, size);
+    memcpy(field, text, (n < size) ? n : size);
+}
+
+void fw_mavlink_send_text(fw_mavlink_t *mav, uint8_t severity, const char *text)
+{
+    mavlink_message_t msg;
+    char full[MAVLINK_MSG_STATUSTEXT_FIELD_TEXT_LEN];
+    /* The pack function copies the whole field: give it a full-size buffer. */
+    fill_field(full, sizeof full, text);
+    (void)mavlink_msg_statustext_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg, severity, full, 0, 0);
+    send_msg(mav, &msg);
+}
+
+void fw_mavlink_send_telemetry(fw_mavlink_t *mav, const fw_app_t *app, const fw_telemetry_item_t *item)
+{
+    const rins_telemetry_t *t = &item->telemetry;
+    mavlink_message_t msg;
+    if ((item->kinds & FW_TEL_ATTITUDE) != 0u) {
+        const float repr_offset[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+        (void)mavlink_msg_attitude_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg, t->time_boot_ms,
+                                               t->roll_rad, t->pitch_rad, t->yaw_rad, t->roll_rate_rad_s,
+                                               t->pitch_rate_rad_s, t->yaw_rate_rad_s);
+        send_msg(mav, &msg);
+        (void)mavlink_msg_attitude_quaternion_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg,
+                                                          t->time_boot_ms, t->q_frd_ned[0], t->q_frd_ned[1],
+                                                          t->q_frd_ned[2], t->q_frd_ned[3], t->roll_rate_rad_s,
+                                                          t->pitch_rate_rad_s, t->yaw_rate_rad_s, repr_offset);
+        send_msg(mav, &msg);
+    }
+    if ((item->kinds & FW_TEL_POSITION) != 0u) {
+        (void)mavlink_msg_global_position_int_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg,
+                                                          t->time_boot_ms, t->lat_e7, t->lon_e7, t->alt_mm,
+                                                          t->relative_alt_mm, t->vx_cm_s, t->vy_cm_s, t->vz_cm_s,
+                                                          t->heading_cdeg);
+        send_msg(mav, &msg);
+        (void)mavlink_msg_local_position_ned_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg,
+                                                         t->time_boot_ms, t->x_m, t->y_m, t->z_m, t->vx_m_s, t->vy_m_s,
+                                                         t->vz_m_s);
+        send_msg(mav, &msg);
+    }
+    if ((item->kinds & FW_TEL_IMU) != 0u) {
+        /* fields_updated: acc and gyro (bits 0..5) */
+        (void)mavlink_msg_highres_imu_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg,
+                                                  (uint64_t)t->time_boot_ms * 1000u, t->acc_frd_m_s2[0],
+                                                  t->acc_frd_m_s2[1], t->acc_frd_m_s2[2], t->gyro_frd_rad_s[0],
+                                                  t->gyro_frd_rad_s[1], t->gyro_frd_rad_s[2], 0.0f, 0.0f, 0.0f, 0.0f,
+                                                  0.0f, 0.0f, 0.0f, 0x003Fu, 0u);
+        send_msg(mav, &msg);
+    }
+    if ((item->kinds & FW_TEL_TURNTABLE) != 0u) {
+        char name[MAVLINK_MSG_NAMED_VALUE_FLOAT_FIELD_NAME_LEN];
+        fill_field(name, sizeof name, "tt_angle");
+        (void)mavlink_msg_named_value_float_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg,
+                                                        t->time_boot_ms, name, t->turntable_angle_deg);
+        send_msg(mav, &msg);
+        fill_field(name, sizeof name, "tt_rate");
+        (void)mavlink_msg_named_value_float_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg,
+                                                        t->time_boot_ms, name, t->turntable_rate_deg_s);
+        send_msg(mav, &msg);
+    }
+    if ((item->kinds & FW_TEL_STATUS) != 0u) {
+        fw_mavlink_send_status(mav, app);
+    }
+}
+
+static uint16_t clip16(uint32_t v)
+{
+    return (v > 65535u) ? 65535u : (uint16_t)v;
+}
+
+void fw_mavlink_send_status(fw_mavlink_t *mav, const fw_app_t *app)
+{
+    mavlink_message_t msg;
+    const fw_counters_t *c = &app->counters;
+    const uint16_t faults = fw_app_faults(app);
+    const uint32_t imu = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL;
+    const uint32_t turntable = MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+    const uint32_t link = MAV_SYS_STATUS_SENSOR_RC_RECEIVER;
+    const uint32_t nav = MAV_SYS_STATUS_AHRS;
+    const uint32_t present = imu | turntable | link | nav;
+    uint32_t health = present;
+    uint32_t received;
+    if ((faults & (FW_FAULT_IMU_SATURATED)) != 0u || app->nav.samples_rejected != 0u) {
+        health &= ~imu;
+    }
+    if ((faults & (FW_FAULT_ENCODER_STALE | FW_FAULT_ENCODER_JUMP | FW_FAULT_ENCODER_FAULT)) != 0u) {
+        health &= ~turntable;
+    }
+    if ((faults & (FW_FAULT_IMU_GAP | FW_FAULT_IMU_DUPLICATE | FW_FAULT_IMU_OUT_OF_ORDER | FW_FAULT_IMU_TIMEOUT |
+                   FW_FAULT_UNKNOWN_FRAME | FW_FAULT_MALFORMED_FRAME | FW_FAULT_RESYNC)) != 0u) {
+        health &= ~link;
+    }
+    (void)mavlink_msg_heartbeat_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg,
+                                            MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID, 0u, 0u,
+                                            (health == present) ? MAV_STATE_ACTIVE : MAV_STATE_CRITICAL);
+    send_msg(mav, &msg);
+    received = c->imu_received + c->imu_missing;
+    (void)mavlink_msg_sys_status_pack_status(
+        mav->system_id, mav->component_id, &mav->tx_status, &msg, present, present, health, 0u, UINT16_MAX, -1, -1,
+        /* drop_rate_comm in centi-percent of samples */
+        clip16(received == 0u ? 0u : (uint32_t)((10000.0 * (double)c->imu_missing) / (double)received)),
+        clip16(c->malformed_frames + c->unknown_frames), clip16(c->imu_missing), clip16(c->imu_duplicate + c->imu_out_of_order),
+        clip16(c->encoder_stale + c->encoder_jump + c->encoder_faults), clip16(c->imu_timeouts), 0u, 0u, 0u);
+    send_msg(mav, &msg);
+}
+
+static void send_param(fw_mavlink_t *mav, const fw_app_t *app, uint16_t index, const struct sockaddr_in *to)
+{
+    mavlink_message_t msg;
+    char name[FW_PARAM_NAME_LEN + 1];
+    char field[MAVLINK_MSG_PARAM_VALUE_FIELD_PARAM_ID_LEN];
+    float value;
+    if (fw_app_param_get(app, index, name, &value) != 0) {
+        return;
+    }
+    memset(field, 0, sizeof field);
+    memcpy(field, name, strlen(name));
+    (void)mavlink_msg_param_value_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg, field, value,
+                                              MAV_PARAM_TYPE_REAL32, fw_app_param_count(), index);
+    send_to(mav, to, &msg);
+    if (!same_address(to, &mav->target)) {
+        send_to(mav, &mav->target, &msg);
+    }
+}
+
+static int for_us(const fw_mavlink_t *mav, uint8_t system, uint8_t component)
+{
+    return (system == 0u || system == mav->system_id) && (component == 0u || component == mav->component_id);
+}
+
+static void handle(fw_mavlink_t *mav, fw_app_t *app, const mavlink_message_t *msg, const struct sockaddr_in *from,
+                   fw_outbox_t *out)
+{
+    switch (msg->msgid) {
+    case MAVLINK_MSG_ID_PARAM_REQUEST_LIST: {
+        mavlink_param_request_list_t req;
+        uint16_t i;
+        mavlink_msg_param_request_list_decode(msg, &req);
+        if (!for_us(mav, req.target_system, req.target_component)) {
+            return;
+        }
+        for (i = 0u; i < fw_app_param_count(); ++i) {
+            send_param(mav, app, i, from);
+        }
+        return;
+    }
+    case MAVLINK_MSG_ID_PARAM_REQUEST_READ: {
+        mavlink_param_request_read_t req;
+        char id[FW_PARAM_NAME_LEN + 1];
+        int index;
+        mavlink_msg_param_request_read_decode(msg, &req);
+        if (!for_us(mav, req.target_system, req.target_component)) {
+            return;
+        }
+        memcpy(id, req.param_id, FW_PARAM_NAME_LEN);
+        id[FW_PARAM_NAME_LEN] = '\0';
+        index = (req.param_index >= 0) ? req.param_index : fw_app_param_find(id);
+        if (index >= 0) {
+            send_param(mav, app, (uint16_t)index, from);
+        }
+        return;
+    }
+    case MAVLINK_MSG_ID_PARAM_SET: {
+        mavlink_param_set_t req;
+        char id[FW_PARAM_NAME_LEN + 1];
+        int index;
+        mavlink_msg_param_set_decode(msg, &req);
+        if (!for_us(mav, req.target_system, req.target_component)) {
+            return;
+        }
+        /* A 16-character id has no terminator on the wire. */
+        memcpy(id, req.param_id, FW_PARAM_NAME_LEN);
+        id[FW_PARAM_NAME_LEN] = '\0';
+        index = fw_app_param_find(id);
+        if (index < 0) {
+            fw_mavlink_send_text(mav, MAV_SEVERITY_WARNING, "PARAM_SET: unknown parameter");
+            return;
+        }
+        if (fw_app_param_set(app, (uint16_t)index, req.param_value) != 0) {
+            char text[64];
+            (void)snprintf(text, sizeof text, "PARAM_SET %s: value out of range, unchanged", id);
+            fw_mavlink_send_text(mav, MAV_SEVERITY_WARNING, text);
+        }
+        send_param(mav, app, (uint16_t)index, from); /* the value now in force */
+        return;
+    }
+    case MAVLINK_MSG_ID_COMMAND_LONG: {
+        mavlink_command_long_t cmd;
+        mavlink_message_t reply;
+        uint8_t result;
+        mavlink_msg_command_long_decode(msg, &cmd);
+        if (!for_us(mav, cmd.target_system, cmd.target_component)) {
+            return;
+        }
+        result = fw_app_command(app, cmd.command, cmd.param1, out);
+        (void)mavlink_msg_command_ack_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &reply, cmd.command,
+                                                  result, 0u, 0, msg->sysid, msg->compid);
+        send_to(mav, from, &reply);
+        if (!same_address(from, &mav->target)) {
+            send_to(mav, &mav->target, &reply);
+        }
+        return;
+    }
+    default:
+        return;
+    }
+}
+
+void fw_mavlink_poll(fw_mavlink_t *mav, fw_app_t *app, fw_outbox_t *out)
+{
+    uint8_t buf[2048];
+    for (;;) {
+        struct sockaddr_in from;
+        socklen_t from_len = sizeof from;
+        ssize_t n = recvfrom(mav->fd, buf, sizeof buf, MSG_DONTWAIT, (struct sockaddr *)&from, &from_len);
+        ssize_t i;
+        if (n <= 0) {
+            return;
+        }
+        mav->peer = from;
+        mav->have_peer = 1;
+        for (i = 0; i < n; ++i) {
+            const uint8_t r = mavlink_frame_char_buffer(&mav->rx_work, &mav->rx_status, buf[i], &mav->rx_message, NULL);
+            if (r == MAVLINK_FRAMING_OK) {
+                ++mav->received;
+                handle(mav, app, &mav->rx_message, &from, out);
+            } else if (r == MAVLINK_FRAMING_BAD_CRC || r == MAVLINK_FRAMING_BAD_SIGNATURE) {
+                /* The recovery mavlink_parse_char does, on our own buffers. */
+                ++mav->parse_errors;
+                mav->rx_status.msg_received = MAVLINK_FRAMING_INCOMPLETE;
+                mav->rx_status.parse_state = MAVLINK_PARSE_STATE_IDLE;
+                if (buf[i] == MAVLINK_STX) {
+                    mav->rx_status.parse_state = MAVLINK_PARSE_STATE_GOT_STX;
+                    mav->rx_work.len = 0;
+                    mavlink_start_checksum(&mav->rx_work);
+                }
+            }
+        }
+    }
+}
