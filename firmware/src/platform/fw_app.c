@@ -63,6 +63,7 @@ static void fault(fw_app_t *app, fw_outbox_t *out, uint16_t bit, const char *tex
 {
     app->faults_step = (uint16_t)(app->faults_step | bit);
     app->faults_since_ack = (uint16_t)(app->faults_since_ack | bit);
+    app->faults_since_status = (uint16_t)(app->faults_since_status | bit);
     if ((app->faults_announced & bit) == 0u) {
         app->faults_announced = (uint16_t)(app->faults_announced | bit);
         out_text(app, out, MAV_SEVERITY_WARNING, text);
@@ -279,6 +280,10 @@ static void telemetry_due(fw_app_t *app, fw_outbox_t *out)
     }
     item = &out->telemetry[out->n_telemetry++];
     item->kinds = kinds;
+    item->faults = (uint16_t)(app->faults_since_status | fw_app_faults(app));
+    if ((kinds & FW_TEL_STATUS) != 0u) {
+        app->faults_since_status = 0u;
+    }
     rins_nav_get_solution(&app->nav, &sol);
     rins_telemetry_compute(&sol, &app->origin, &item->telemetry);
     /* Simulated time counts every step since start, across navigation resets. */

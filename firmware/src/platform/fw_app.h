@@ -67,6 +67,7 @@
 
 typedef struct {
     uint32_t kinds;  /* FW_TEL_* */
+    uint16_t faults; /* for SYS_STATUS: every fault since the last status item */
     rins_telemetry_t telemetry;
 } fw_telemetry_item_t;
 
@@ -128,6 +129,7 @@ typedef struct {
     uint16_t faults_step;       /* set while handling the current step */
     uint16_t faults_since_ack;
     uint16_t faults_announced;
+    uint16_t faults_since_status;
     int timeout_active;
     double last_imu_wall_s;
     /* periods in steps (0: off) */
@@ -160,7 +162,7 @@ int fw_app_reset_navigation(fw_app_t *app);
 /** FW_STATUS and FW_STATUS2 now (end of run, or on request). */
 void fw_app_status_frames(fw_app_t *app, fw_outbox_t *out);
 
-/** Link health for SYS_STATUS: faults active in the last step or since the last ack. */
+/** Faults active now: in the last step, since the last ack, or a timeout under way. */
 uint16_t fw_app_faults(const fw_app_t *app);
 
 /* ----------------------------------------------------------- parameters */

@@ -177,7 +177,7 @@ void fw_mavlink_send_telemetry(fw_mavlink_t *mav, const fw_app_t *app, const fw_
         send_msg(mav, &msg);
     }
     if ((item->kinds & FW_TEL_STATUS) != 0u) {
-        fw_mavlink_send_status(mav, app);
+        fw_mavlink_send_status(mav, app, item->faults);
     }
 }
 
@@ -186,11 +186,10 @@ static uint16_t clip16(uint32_t v)
     return (v > 65535u) ? 65535u : (uint16_t)v;
 }
 
-void fw_mavlink_send_status(fw_mavlink_t *mav, const fw_app_t *app)
+void fw_mavlink_send_status(fw_mavlink_t *mav, const fw_app_t *app, uint16_t faults)
 {
     mavlink_message_t msg;
     const fw_counters_t *c = &app->counters;
-    const uint16_t faults = fw_app_faults(app);
     const uint32_t imu = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL;
     const uint32_t turntable = MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
     const uint32_t link = MAV_SYS_STATUS_SENSOR_RC_RECEIVER;

@@ -51,8 +51,8 @@ int fw_mavlink_open(fw_mavlink_t *mav, const char *target_spec, const char *bind
 /** The telemetry of one item (see FW_TEL_*). */
 void fw_mavlink_send_telemetry(fw_mavlink_t *mav, const fw_app_t *app, const fw_telemetry_item_t *item);
 
-/** HEARTBEAT and SYS_STATUS now. */
-void fw_mavlink_send_status(fw_mavlink_t *mav, const fw_app_t *app);
+/** HEARTBEAT and SYS_STATUS now, health from `faults` (FW_FAULT_* bits). */
+void fw_mavlink_send_status(fw_mavlink_t *mav, const fw_app_t *app, uint16_t faults);
 
 /** A STATUSTEXT line. */
 void fw_mavlink_send_text(fw_mavlink_t *mav, uint8_t severity, const char *text);

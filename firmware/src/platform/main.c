@@ -272,7 +272,7 @@ static int run(const options_t *o, const fw_config_t *config)
         }
         if (!app.started && now - last_idle_heartbeat >= 1.0) {
             /* Before the samples start, a GCS still sees the component. */
-            fw_mavlink_send_status(&mav, &app);
+            fw_mavlink_send_status(&mav, &app, fw_app_faults(&app));
             last_idle_heartbeat = now;
         }
         if (drain(&out, &app, &link, &mav) != 0) {
@@ -291,7 +291,7 @@ static int run(const options_t *o, const fw_config_t *config)
     fw_app_status_frames(&app, &out);
     (void)drain(&out, &app, &link, &mav);
     (void)rins_can_flush(&link);
-    fw_mavlink_send_status(&mav, &app);
+    fw_mavlink_send_status(&mav, &app, fw_app_faults(&app));
     fw_mavlink_send_text(&mav, 5u, "rins-fw stopped");
     if (!o->quiet) {
         const fw_counters_t *c = &app.counters;

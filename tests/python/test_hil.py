@@ -1,0 +1,218 @@
+"""HIL over CAN-over-UDP (issue 5): the firmware as its own process, lock-step
+with the simulator; bit-exact against SIL; every injected fault detected."""
+
+from __future__ import annotations
+
+import json
+import signal
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import can
+import numpy as np
+import pytest
+from pymavlink.dialects.v20 import common as mavlink2
+
+from rins import core
+from rins.link import dbc
+from rins.link.hil import HilOptions, parse_injection, run_hil
+from rins.link.mavlink_monitor import MavlinkMonitor
+from rins.sil import nav_config
+from rins.sim import scenario as sc
+from rins.sim.simulation import Simulation
+
+REPO = Path(__file__).resolve().parents[2]
+FW = REPO / "build" / "rins-fw"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def firmware_built():
+    subprocess.run(["make", "-s", "-C", str(REPO), "build/rins-fw"], check=True, capture_output=True)
+
+
+def paper(duration_s: float, scheme: str = "scheme3") -> sc.Scenario:
+    return replace(sc.load(REPO / "scenarios" / "paper" / f"{scheme}.toml"), duration_s=duration_s)
+
+
+def sil_telemetry(s: sc.Scenario, every: int) -> dict[int, np.void]:
+    """The SIL run of the same scenario and seed through the shared library,
+    converted by the core's own telemetry function."""
+    sim = Simulation(s, chunk_steps=50_000)
+    nav = core.Navigator(nav_config(s, sim.initial_encoder_rad))
+    sols = np.concatenate([nav.run(c.gyro_counts, c.accel_counts, c.encoder_rad, every).solutions for c in sim])
+    tel = core.telemetry(sols, (s.initial.latitude_rad, s.initial.longitude_rad, s.initial.height_m))
+    return {int(t["time_boot_ms"]): t for t in tel}
+
+
+def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
+    s = paper(600.0)
+    r = run_hil(s, HilOptions(can_log=False))
+    assert r.lost == 0
+    assert r.firmware["imu_received"] == s.n_steps
+    assert r.firmware["imu_missing"] == 0 and r.firmware["imu_duplicate"] == 0 and r.firmware["imu_out_of_order"] == 0
+    assert r.firmware["steps"] == s.n_steps
+    assert r.firmware["exit_code"] == 0
+    assert r.host["acks"] >= s.n_steps
+    sil = sil_telemetry(s, every=10)  # 10 Hz telemetry at 100 Hz
+    att = r.stream.of_type("ATTITUDE")
+    pos = r.stream.of_type("GLOBAL_POSITION_INT")
+    quat = r.stream.of_type("ATTITUDE_QUATERNION")
+    local = r.stream.of_type("LOCAL_POSITION_NED")
+    assert len(att) == len(pos) == len(quat) == len(local) == 6000
+    for m in att:
+        t = sil[m.time_boot_ms]
+        assert (np.float32(m.roll), np.float32(m.pitch), np.float32(m.yaw)) == (t["roll_rad"], t["pitch_rad"], t["yaw_rad"])
+        assert np.float32(m.yawspeed) == t["yaw_rate_rad_s"]
+    for m in quat:
+        t = sil[m.time_boot_ms]
+        assert [np.float32(m.q1), np.float32(m.q2), np.float32(m.q3), np.float32(m.q4)] == list(t["q_frd_ned"])
+    for m in pos:
+        t = sil[m.time_boot_ms]
+        assert (m.lat, m.lon, m.alt, m.relative_alt, m.vx, m.vy, m.vz, m.hdg) == (
+            t["lat_e7"], t["lon_e7"], t["alt_mm"], t["relative_alt_mm"], t["vx_cm_s"], t["vy_cm_s"], t["vz_cm_s"], t["heading_cdeg"])
+    for m in local:
+        t = sil[m.time_boot_ms]
+        assert (np.float32(m.x), np.float32(m.y), np.float32(m.vx), np.float32(m.vy)) == (t["x_m"], t["y_m"], t["vx_m_s"], t["vy_m_s"])
+    # the other telemetry is there too
+    for kind in ("HEARTBEAT", "SYS_STATUS", "HIGHRES_IMU", "NAMED_VALUE_FLOAT", "STATUSTEXT"):
+        assert r.stream.of_type(kind), kind
+    hb = r.stream.of_type("HEARTBEAT")[-1]
+    assert hb.get_srcComponent() == 200 and hb.type == 18  # MAV_COMP_ID_IMU, ONBOARD_CONTROLLER
+    names = {m.name for m in r.stream.of_type("NAMED_VALUE_FLOAT")}
+    assert names == {"tt_angle", "tt_rate"}
+
+
+@pytest.mark.parametrize(
+    "fault, counter, expected, fault_bit, text",
+    [
+        ("drop-imu:3@500", "imu_missing", 3, 0x0001, "samples missing: held"),
+        ("duplicate-imu@800", "imu_duplicate", 1, 0x0002, "repeated"),
+        ("reorder-imu@1100", "imu_out_of_order", 1, 0x0004, "out of order"),
+        ("late-imu:0.8@600", "imu_timeouts", 1, 0x0008, "late"),
+        ("stale-encoder:5@700", "encoder_stale", 3, 0x0010, "stale"),
+        ("jump-encoder@900", "encoder_jump", 1, 0x0020, "jumped"),
+        ("unknown-frame@400", "unknown_frames", 1, 0x0040, "unknown CAN frame"),
+        ("malformed-frame@400", "malformed_frames", 1, 0x0080, "malformed CAN frame"),
+    ],
+)
+def test_each_injected_fault_is_detected_counted_flagged_announced_and_survived(fault, counter, expected, fault_bit, text):
+    s = paper(20.0)
+    r = run_hil(s, HilOptions(can_log=False, injections=[parse_injection(fault)]))
+    fw = r.firmware
+    assert fw[counter] == expected, fw
+    assert fw["faults_seen"] & fault_bit, hex(fw["faults_seen"])
+    texts = [t for t in r.statustext if text in t]
+    assert len(texts) == 1, r.statustext  # announced once
+    assert fw["exit_code"] == 0 and fw["steps"] == s.n_steps  # survived, time base intact
+    sys_status = r.stream.of_type("SYS_STATUS")
+    assert any(m.onboard_control_sensors_health != m.onboard_control_sensors_present for m in sys_status)
+    assert r.nav_errors["dPn_max_m"] < 50.0
+    # nothing else went wrong
+    others = {"imu_missing", "imu_duplicate", "imu_out_of_order", "imu_timeouts", "encoder_stale", "encoder_jump",
+              "unknown_frames", "malformed_frames"} - {counter}
+    if fault.startswith("reorder"):
+        others -= {"imu_missing"}  # K+1 first: K is filled, then K arrives late
+    assert all(fw[k] == 0 for k in others), fw
+
+
+def test_cli_writes_candump_log_telemetry_truth_and_json(tmp_path):
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(f'base = "{REPO / "scenarios" / "paper" / "orthogonal.toml"}"\nduration = "20 s"\n')
+    out = tmp_path / "hil"
+    proc = subprocess.run([sys.executable, "-m", "rins", "hil", str(scenario), "--out", str(out), "--json",
+                           str(out / "summary.json"), "--no-progress", "--mavlink", "udpin:127.0.0.1:0"],
+                          capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    assert "lost 0" in proc.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["lost"] == 0 and summary["samples"] == 2000
+    frames = list(can.LogReader(str(out / "can.log")))
+    sent = [f for f in frames if not f.is_rx]
+    received = [f for f in frames if f.is_rx]
+    assert len(sent) == summary["host"]["frames_sent"]
+    assert len(received) == summary["host"]["frames_received"]
+    imu = [f for f in sent if f.arbitration_id == 0x100]
+    assert len(imu) == 2000 and all(f.is_fd and len(f.data) == 32 for f in imu)
+    assert dbc.codec().decode(0x100, imu[0].data)["seq"] == 1
+    telemetry = (out / "telemetry.csv").read_text().splitlines()
+    assert telemetry[0].startswith("time_s,lat_deg") and len(telemetry) > 100
+    truth = (out / "truth.csv").read_text().splitlines()
+    assert len(truth) == 22
+
+
+def _start_firmware(tmp_path):
+    """rins-fw alone, with a plain UDP socket standing in for the CAN peer."""
+    can_peer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    can_peer.bind(("127.0.0.1", 0))
+    can_peer.settimeout(2.0)
+    monitor = MavlinkMonitor("udpin:127.0.0.1:0")
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        fw_can_port = s.getsockname()[1]
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        fw_mav_port = s.getsockname()[1]
+    proc = subprocess.Popen([str(FW), "--can", f"udp:127.0.0.1:{fw_can_port}:{can_peer.getsockname()[1]}",
+                             "--mavlink", f"udp:127.0.0.1:{monitor.port}", "--mavlink-bind", f"127.0.0.1:{fw_mav_port}",
+                             "--quiet"], stderr=subprocess.PIPE, text=True)
+    assert monitor.wait_for("HEARTBEAT", timeout=5.0) is not None
+    return proc, monitor, can_peer, ("127.0.0.1", fw_mav_port)
+
+
+def test_mavlink_parameters_and_commands(tmp_path):
+    proc, mon, can_peer, fw = _start_firmware(tmp_path)
+    try:
+        mon.send(mavlink2.MAVLink_param_request_list_message(1, 200), fw)
+        values = {}
+        deadline = time.monotonic() + 5
+        while len(values) < 9 and time.monotonic() < deadline:
+            for m in mon.parse().of_type("PARAM_VALUE"):
+                values[m.param_id] = m.param_value
+            time.sleep(0.02)
+        assert set(values) == {"ROT_SCHEME", "ROT_RATE_DPS", "ROT_TURNS", "ROT_DWELL_S", "TEL_ATT_HZ", "TEL_POS_HZ",
+                               "TEL_IMU_HZ", "TEL_TT_HZ", "TEL_SYS_HZ"}
+        assert values["ROT_RATE_DPS"] == pytest.approx(6.0) and values["ROT_SCHEME"] == 1.0
+        mon.send(mavlink2.MAVLink_param_set_message(1, 200, b"TEL_ATT_HZ", 5.0, 9), fw)
+        assert mon.wait_for("PARAM_VALUE", predicate=lambda m: m.param_id == "TEL_ATT_HZ" and m.param_value == 5.0) is not None
+        mon.send(mavlink2.MAVLink_param_set_message(1, 200, b"ROT_SCHEME", 7.0, 9), fw)  # out of range
+        assert mon.wait_for("STATUSTEXT", predicate=lambda m: "out of range" in m.text) is not None
+        assert mon.wait_for("PARAM_VALUE", predicate=lambda m: m.param_id == "ROT_SCHEME" and m.param_value == 1.0) is not None
+        # stop the rotation: accepted, announced, and a STOP command goes out on CAN at the next step
+        mon.send(mavlink2.MAVLink_command_long_message(1, 200, 31010, 0, 0, 0, 0, 0, 0, 0, 0), fw)
+        ack = mon.wait_for("COMMAND_ACK", predicate=lambda m: m.command == 31010)
+        assert ack is not None and ack.result == 0
+        assert mon.wait_for("STATUSTEXT", predicate=lambda m: "rotation stopped" in m.text) is not None
+        mon.send(mavlink2.MAVLink_command_long_message(1, 200, 31011, 0, 0, 0, 0, 0, 0, 0, 0), fw)
+        ack = mon.wait_for("COMMAND_ACK", predicate=lambda m: m.command == 31011)
+        assert ack is not None and ack.result == 0
+        mon.send(mavlink2.MAVLink_command_long_message(1, 200, 400, 0, 1, 0, 0, 0, 0, 0, 0), fw)
+        ack = mon.wait_for("COMMAND_ACK", predicate=lambda m: m.command == 400)
+        assert ack is not None and ack.result == 3  # unsupported
+        # the hello frames keep coming on CAN while no sample has arrived
+        data, _ = can_peer.recvfrom(2048)
+        assert data[0] == 2 and data[1] == 0  # a cannelloni v2 DATA datagram
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        rc = proc.wait(timeout=5)
+        stopped = mon.wait_for("STATUSTEXT", predicate=lambda m: "stopped" in m.text, timeout=2.0)
+        mon.close()
+        can_peer.close()
+    assert rc == 0  # SIGTERM: a clean stop
+    assert stopped is not None
+
+
+def test_bad_firmware_configuration_names_the_field(tmp_path):
+    proc = subprocess.run([str(FW), "--can", "udp:127.0.0.1:0:1", "-s", "accel.beta_rad=0,0,99"],
+                          capture_output=True, text=True, timeout=10)
+    assert proc.returncode == 2
+    assert "accel.beta_rad[2]" in proc.stderr and "allowed" in proc.stderr
+    proc = subprocess.run([str(FW), "--can", "udp:10.1.2.3:0:1"], capture_output=True, text=True, timeout=10)
+    assert proc.returncode == 2 and "loopback" in proc.stderr
+    conf = tmp_path / "fw.conf"
+    conf.write_text("step_s = 0.01\nrotation.schem = continuous\n")
+    proc = subprocess.run([str(FW), "--can", "udp:127.0.0.1:0:1", "--config", str(conf)], capture_output=True, text=True, timeout=10)
+    assert proc.returncode == 2 and f"{conf}:2: rotation.schem: unknown key" in proc.stderr
