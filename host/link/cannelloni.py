@@ -646,6 +646,39 @@ class CannelloniBus(can.BusABC):
                 self.stats.frames_tx += count
         return len(datagrams)
 
+    def send_raw_batch(self, frames: Sequence[tuple[int, bytes]], timeout: float | None = None) -> int:
+        """The hot path: standard-id CAN FD frames with bit rate switch, given as
+        (identifier, payload) with valid FD lengths, packed straight into as
+        few datagrams as possible without building can.Message objects.
+        Returns the number of datagrams.  (send_batch() is the general form.)"""
+        if not self._fd:
+            raise can.CanOperationError("CAN FD disabled on this bus")
+        head = _FD_FRAME_HEAD
+        parts: list[bytes] = []
+        size = _HEADER.size
+        sent = 0
+        with self._tx_lock:
+            for arbitration_id, data in frames:
+                frame = head.pack(arbitration_id, 0x80 | len(data), 0x01) + data
+                if size + len(frame) > MAX_DATAGRAM:
+                    self._send_raw_parts(parts, timeout)
+                    sent += 1
+                    parts = []
+                    size = _HEADER.size
+                parts.append(frame)
+                size += len(frame)
+            if parts:
+                self._send_raw_parts(parts, timeout)
+                sent += 1
+        return sent
+
+    def _send_raw_parts(self, parts: list[bytes], timeout: float | None) -> None:
+        datagram = _HEADER.pack(2, 0, self._tx_seq, len(parts)) + b"".join(parts)
+        self._send_datagram(datagram, timeout)
+        self._tx_seq = (self._tx_seq + 1) & 0xFF
+        self.stats.datagrams_tx += 1
+        self.stats.frames_tx += len(parts)
+
     def _send_datagram(self, datagram: bytes, timeout: float | None) -> None:
         """sendto on the non-blocking socket, waiting for buffer space if needed."""
         assert self._remote is not None

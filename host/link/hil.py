@@ -99,7 +99,7 @@ def parse_injection(text: str) -> Injection:
 @dataclass
 class HilOptions:
     can: str = "udp"  # "udp" or "socketcan:IFNAME"
-    window: int = 32
+    window: int = 64
     block: int = 64
     latency: int | None = None  # steps; default block + window + 1
     speed: float = 0.0  # 0: as fast as possible; 1: real time
@@ -159,6 +159,12 @@ class CommandSchedule:
         while self._next < first + n:
             if self._next > self.known_through:
                 raise RuntimeError("turntable accelerations asked for before the commands that act on them are known")
+            if not self.follower.busy and not self._pending:
+                # nothing to do until first + n: a run of zeros, in one go
+                count = first + n - self._next
+                self._computed.extend([0.0] * count)
+                self._next += count
+                break
             self._computed.append(self._advance_one())
         offset = first - self._computed_first
         return np.array([self._computed[offset + i] for i in range(n)])
@@ -244,36 +250,41 @@ class HilResult:
 
 
 class _Sender:
-    """Frames to the bus, batched into datagrams where the transport can."""
+    """Frames to the bus, batched into datagrams where the transport can.
+
+    Frames are kept as (identifier, payload) and handed to the cannelloni
+    Bus's raw batch path in one go; can.Message objects are only made for a
+    transport without it (SocketCAN) and for the CAN log."""
 
     def __init__(self, bus: can.BusABC, logger: can.Listener | None):
         self.bus = bus
         self.logger = logger
-        self.batch: list[can.Message] = []
-        self.sent = {}
-        self.batch_capable = hasattr(bus, "send_batch")
+        self.batch: list[tuple[int, bytes]] = []
+        self.sent: dict[int, int] = {}
+        self.raw_capable = hasattr(bus, "send_raw_batch")
 
     def add(self, name_or_id, data: bytes, arbitration_id: int | None = None) -> None:
-        if arbitration_id is not None:
-            msg = can.Message(arbitration_id=arbitration_id, data=data, is_fd=True, bitrate_switch=True,
-                              is_extended_id=False)
-        else:
-            msg = dbc.codec().message(name_or_id, data)
-        self.batch.append(msg)
-        key = msg.arbitration_id
-        self.sent[key] = self.sent.get(key, 0) + 1
+        fid = arbitration_id if arbitration_id is not None else ID[name_or_id]
+        self.batch.append((fid, data))
+
+    @property
+    def frames_sent(self) -> int:
+        return sum(self.sent.values())
 
     def flush(self) -> None:
         if not self.batch:
             return
-        if self.batch_capable:
-            self.bus.send_batch(self.batch)
+        for fid, _ in self.batch:
+            self.sent[fid] = self.sent.get(fid, 0) + 1
+        if self.raw_capable:
+            self.bus.send_raw_batch(self.batch)
         else:
-            for msg in self.batch:
-                self._send_with_retry(msg)
+            for fid, data in self.batch:
+                self._send_with_retry(_message(fid, data))
         if self.logger is not None:
             now = time.time()
-            for msg in self.batch:
+            for fid, data in self.batch:
+                msg = _message(fid, data)
                 msg.timestamp = now
                 msg.is_rx = False
                 msg.channel = "rins"
@@ -290,6 +301,72 @@ class _Sender:
             except can.CanOperationError:
                 time.sleep(0.0005 * min(attempt + 1, 20))
         raise RuntimeError("CAN transmit kept failing (queue full for seconds)")
+
+
+def _message(fid: int, data: bytes) -> can.Message:
+    return can.Message(arbitration_id=fid, data=data, is_fd=True, bitrate_switch=True, is_extended_id=False)
+
+
+_NUMPY_CODES = {"B": "u1", "b": "i1", "H": "<u2", "h": "<i2", "I": "<u4", "i": "<i4", "Q": "<u8", "q": "<i8",
+                "f": "<f4", "d": "<f8"}
+
+
+def numpy_dtype(message: str) -> np.dtype:
+    """A numpy record type with the byte layout the DBC gives the message (from
+    the fast codec's struct format, itself derived from the DBC), so a whole
+    block of frames packs in one numpy operation."""
+    fmt = dbc.codec().struct_format(message)
+    assert fmt[0] == "<"
+    fields = []
+    offset = 0
+    count = ""
+    names = iter(dbc.codec().signal_names(message))
+    for ch in fmt[1:]:
+        if ch.isdigit():
+            count += ch
+            continue
+        k = int(count) if count else 1
+        count = ""
+        if ch == "x":
+            offset += k
+            continue
+        for _ in range(k):
+            dt = np.dtype(_NUMPY_CODES[ch])
+            fields.append((next(names), dt, offset))
+            offset += dt.itemsize
+    return np.dtype({"names": [f[0] for f in fields], "formats": [f[1] for f in fields],
+                     "offsets": [f[2] for f in fields], "itemsize": dbc.codec().length(message)})
+
+
+_IMU_DTYPE = numpy_dtype("IMU_SAMPLE")
+_ENCODER_DTYPE = numpy_dtype("TT_ENCODER")
+
+
+def block_frames(chunk, first_seq: int) -> tuple[list[bytes], list[bytes]]:
+    """IMU_SAMPLE and TT_ENCODER payloads of every sample of a chunk."""
+    n = chunk.n
+    seq = np.arange(first_seq, first_seq + n, dtype=np.uint32)
+    imu = np.zeros(n, dtype=_IMU_DTYPE)
+    imu["seq"] = seq
+    for j, name in enumerate(("dtheta_1", "dtheta_2", "dtheta_3")):
+        imu[name] = chunk.gyro_counts[:, j]
+    for j, name in enumerate(("dv_1", "dv_2", "dv_3")):
+        imu[name] = chunk.accel_counts[:, j]
+    enc = np.zeros(n, dtype=_ENCODER_DTYPE)
+    enc["seq"] = seq
+    enc["angle"] = encoder_counts(chunk.encoder_rad)
+    enc["rate"] = np.clip(np.round(chunk.table_rate_rad_s / 1e-4), -32768, 32767)
+    imu_blob = imu.tobytes()
+    enc_blob = enc.tobytes()
+    a = _IMU_DTYPE.itemsize
+    b = _ENCODER_DTYPE.itemsize
+    return ([imu_blob[i * a:(i + 1) * a] for i in range(n)], [enc_blob[i * b:(i + 1) * b] for i in range(n)])
+
+
+def _jumped(frame: bytes, codec) -> bytes:
+    """The same encoder reading one radian off (fault injection)."""
+    seq, angle, rate, status = codec.unpack_raw(ID["TT_ENCODER"], frame)
+    return codec.pack_raw("TT_ENCODER", seq, (angle + int(2**32 / (2 * math.pi))) % 2**32, rate, status)
 
 
 def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:
@@ -385,6 +462,11 @@ def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:
             drop_imu.update(range(inj.at, inj.at + inj.count))
         if inj.kind == "stale-encoder":
             drop_encoder.update(range(inj.at, inj.at + inj.count))
+    jump_encoder = {i.at for i in o.injections if i.kind == "jump-encoder"}
+    reorder_imu = {i.at for i in o.injections if i.kind == "reorder-imu"}
+    duplicate_imu = {i.at for i in o.injections if i.kind == "duplicate-imu"}
+    special = {i.at for i in o.injections if i.kind in ("late-imu", "unknown-frame", "malformed-frame")}
+    id_imu, id_encoder = ids["IMU_SAMPLE"], ids["TT_ENCODER"]
 
     try:
         # Wait for the firmware's hello: TT_COMMAND(0) then FW_ACK(0).
@@ -422,18 +504,17 @@ def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:
             if chunk is None or next_seq >= chunk_first + chunk.n:
                 chunk_first = next_seq
                 chunk = sim.chunk(chunk_first, min(o.block, n - chunk_first + 1))
-                counts_enc = encoder_counts(chunk.encoder_rad)
-                gyro = chunk.gyro_counts.astype(np.int64)
-                accel = chunk.accel_counts.astype(np.int64)
+                imu_frames, enc_frames = block_frames(chunk, chunk_first)
             i = next_seq - chunk_first
-            for inj in injections.get(next_seq, []):
-                if inj.kind == "late-imu":
-                    sender.flush()
-                    time.sleep(inj.seconds)
-                elif inj.kind == "unknown-frame":
-                    sender.add(None, bytes(8), arbitration_id=0x7AB)
-                elif inj.kind == "malformed-frame":
-                    sender.add(None, bytes(8), arbitration_id=ids["IMU_SAMPLE"])
+            if next_seq in special:
+                for inj in injections.get(next_seq, []):
+                    if inj.kind == "late-imu":
+                        sender.flush()
+                        time.sleep(inj.seconds)
+                    elif inj.kind == "unknown-frame":
+                        sender.add(None, bytes(8), arbitration_id=0x7AB)
+                    elif inj.kind == "malformed-frame":
+                        sender.add(None, bytes(8), arbitration_id=ids["IMU_SAMPLE"])
             if o.speed > 0:
                 due = t0 + (next_seq - 1) * s.step_s / o.speed
                 delay = due - time.monotonic()
@@ -441,23 +522,22 @@ def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:
                     sender.flush()
                     time.sleep(delay)
             if next_seq not in drop_encoder:
-                angle = int(counts_enc[i])
-                if any(inj.kind == "jump-encoder" for inj in injections.get(next_seq, [])):
-                    angle = (angle + int(2**32 / (2 * math.pi))) % 2**32  # one radian off
-                rate = int(max(-32768, min(32767, round(float(chunk.table_rate_rad_s[i]) / 1e-4))))
-                sender.add("TT_ENCODER", codec.pack_raw("TT_ENCODER", next_seq, angle, rate, 0))
-            imu = codec.pack_raw("IMU_SAMPLE", next_seq, 0, *gyro[i].tolist(), *accel[i].tolist())
+                enc_frame = enc_frames[i]
+                if next_seq in jump_encoder:
+                    enc_frame = _jumped(enc_frame, codec)
+                sender.batch.append((id_encoder, enc_frame))
             if next_seq not in drop_imu:
-                if any(inj.kind == "reorder-imu" for inj in injections.get(next_seq, [])):
-                    reorder_hold.append((next_seq, imu))
+                imu = imu_frames[i]
+                if next_seq in reorder_imu:
+                    reorder_hold.append(imu)
                 else:
-                    sender.add("IMU_SAMPLE", imu)
-                    for _, held in reorder_hold:
-                        sender.add("IMU_SAMPLE", held)
+                    sender.batch.append((id_imu, imu))
+                    for held in reorder_hold:
+                        sender.batch.append((id_imu, held))
                     reorder_hold = []
-                if any(inj.kind == "duplicate-imu" for inj in injections.get(next_seq, [])):
-                    sender.add("IMU_SAMPLE", imu)
-            if len(sender.batch) >= 24:
+                if next_seq in duplicate_imu:
+                    sender.batch.append((id_imu, imu))
+            if len(sender.batch) >= 48:
                 sender.flush()
                 pump(0.0)
             next_seq += 1
@@ -489,7 +569,8 @@ def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:
     time.sleep(0.1)
     stream = monitor.parse()
     monitor.close()
-    host["frames_sent"] = sum(sender.sent.values())
+    host["frames_sent"] = sender.frames_sent
+    host["last_ack"] = last_ack
     host["frames_sent_by_id"] = {f"0x{k:03X}": v for k, v in sorted(sender.sent.items())}
     expected_drops = len(drop_imu)
     firmware_counters = {**fw_status, **fw_status2, "faults_seen": faults_seen, "exit_code": firmware.returncode,
@@ -589,7 +670,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", type=Path)
     p.add_argument("--duration", help="override the scenario's duration, e.g. '10 min'")
     p.add_argument("--can", default="udp", help="'udp' (cannelloni on 127.0.0.1, default) or socketcan:IFNAME")
-    p.add_argument("--window", type=int, default=32, help="samples in flight before waiting for acks (default 32)")
+    p.add_argument("--window", type=int, default=64, help="samples in flight before waiting for acks (default 64)")
     p.add_argument("--speed", type=float, default=0.0, help="1 = real time, 0 = as fast as possible (default)")
     p.add_argument("--mavlink", default="udpin:127.0.0.1:14550", help="where the MAVLink monitor listens (udpin:HOST:PORT)")
     p.add_argument("--inject", action="append", default=[], metavar="FAULT",

@@ -194,6 +194,11 @@ class CommandFollower:
         else:
             raise ValueError(f"unknown turntable command mode {cmd.mode}")
 
+    @property
+    def busy(self) -> bool:
+        """A command is still being carried out."""
+        return self._queue.size > 0
+
     def accelerations(self, n: int) -> np.ndarray:
         """The next n per-step accelerations (zero once the command is done)."""
         take = self._queue[:n]

@@ -56,7 +56,8 @@ def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
     assert r.firmware["imu_missing"] == 0 and r.firmware["imu_duplicate"] == 0 and r.firmware["imu_out_of_order"] == 0
     assert r.firmware["steps"] == s.n_steps
     assert r.firmware["exit_code"] == 0
-    assert r.host["acks"] >= s.n_steps
+    assert r.host["last_ack"] == s.n_steps  # cumulative acks: every sample consumed
+    assert 0 < r.host["acks"] <= s.n_steps
     sil = sil_telemetry(s, every=10)  # 10 Hz telemetry at 100 Hz
     att = r.stream.of_type("ATTITUDE")
     pos = r.stream.of_type("GLOBAL_POSITION_INT")

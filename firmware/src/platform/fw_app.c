@@ -342,7 +342,7 @@ static void on_imu(fw_app_t *app, const struct rins_can_db_imu_sample_t *m, fw_o
     if (seq == app->last_seq) {
         ++app->counters.imu_duplicate;
         fault(app, out, FW_FAULT_IMU_DUPLICATE, "IMU sample repeated: dropped");
-        send_ack(app, out, app->last_seq);
+        app->ack_pending = 1;
         return;
     }
     if ((uint32_t)(seq - app->last_seq) > 0x80000000u) {
@@ -372,7 +372,7 @@ static void on_imu(fw_app_t *app, const struct rins_can_db_imu_sample_t *m, fw_o
     }
     step(app, seq, gyro, accel, encoder_for(app, seq, out), out);
     ++*steps;
-    send_ack(app, out, seq);
+    app->ack_pending = 1;
     app->faults_step = 0u;
 }
 
@@ -432,6 +432,7 @@ uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double no
                 }
             }
             app->ended = 1;
+            fw_app_flush_ack(app, out);
             fw_app_status_frames(app, out);
             (void)snprintf(text, sizeof text, "run ended: %lu samples, %lu missing",
                            (unsigned long)app->counters.imu_received, (unsigned long)app->counters.imu_missing);
@@ -455,6 +456,14 @@ uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double no
     ++app->counters.malformed_frames;
     fault(app, out, FW_FAULT_MALFORMED_FRAME, "malformed CAN frame ignored");
     return 0u;
+}
+
+void fw_app_flush_ack(fw_app_t *app, fw_outbox_t *out)
+{
+    if (app->ack_pending) {
+        send_ack(app, out, app->last_seq);
+        app->ack_pending = 0;
+    }
 }
 
 void fw_app_poll(fw_app_t *app, double now_s, fw_outbox_t *out)

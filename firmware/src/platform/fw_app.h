@@ -8,8 +8,8 @@
  * rule testable without sockets.
  *
  * Lock-step protocol (docs/can.md): the simulator sends TT_ENCODER(k) then
- * IMU_SAMPLE(k); each IMU sample is one navigation step, acknowledged by
- * FW_ACK(k).  Before the first sample the firmware announces itself with
+ * IMU_SAMPLE(k); each IMU sample is one navigation step; FW_ACK(k) says
+ * every sample up to k is consumed (sent once per batch of input read).  Before the first sample the firmware announces itself with
  * TT_COMMAND(0) (its first turntable command) and FW_ACK(0), repeated until
  * the first sample arrives.
  *
@@ -130,6 +130,7 @@ typedef struct {
     uint16_t faults_since_ack;
     uint16_t faults_announced;
     uint16_t faults_since_status;
+    int ack_pending;
     int timeout_active;
     double last_imu_wall_s;
     /* periods in steps (0: off) */
@@ -151,6 +152,11 @@ void fw_app_hello(const fw_app_t *app, fw_outbox_t *out);
 
 /** Handles one received CAN frame at wall time now_s; returns the navigation steps taken. */
 uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double now_s, fw_outbox_t *out);
+
+/** The acknowledgement of the samples consumed since the last one (one
+ *  cumulative FW_ACK for everything read in one go, not one per sample:
+ *  the lock-step window only needs the last sequence consumed). */
+void fw_app_flush_ack(fw_app_t *app, fw_outbox_t *out);
 
 /** Checks the IMU timeout at wall time now_s. */
 void fw_app_poll(fw_app_t *app, double now_s, fw_outbox_t *out);

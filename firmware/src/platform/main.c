@@ -261,6 +261,7 @@ static int run(const options_t *o, const fw_config_t *config)
                     }
                 }
             }
+            fw_app_flush_ack(&app, &out);
         }
         if (ready > 0 && (fds[1].revents & POLLIN) != 0) {
             fw_mavlink_poll(&mav, &app, &out);
