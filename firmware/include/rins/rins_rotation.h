@@ -8,8 +8,8 @@
  *   CONTINUOUS  turn at `rate` for ever (one RATE command);
  *   REVERSING   turn `turns_per_reversal` full turns, then as many back, ...
  *               (MOVE commands of +-N turns, the next one when the encoder
- *               shows the previous move done: the table at rest, having
- *               turned by the commanded angle);
+ *               shows the previous move done: settled within 1e-3 rad of
+ *               the commanded angle for 20 steps);
  *   POSITIONS   stop-and-rotate: MOVE to the next position (the signed
  *               difference, the last back to the first), dwell `dwell_s`
  *               at rest, MOVE on ...
@@ -70,7 +70,7 @@ typedef struct {
     double travelled_rad;          /**< unwrapped encoder angle since init */
     double last_encoder_rad;
     double dwell_until_s;
-    uint32_t rest_steps;           /**< consecutive steps at rest */
+    uint32_t rest_steps;           /**< consecutive steps settled at the move's target */
     int have_encoder;
     rins_turntable_command_t last;
 } rins_rotation_t;

@@ -8,11 +8,11 @@
 
 #include "rins_limits.h"
 
-/* A move is done when the table has turned to within this of the target and
- * has been at rest (encoder still) for REST_STEPS steps. */
+/* A move is done when the encoder has stayed within MOVE_TOLERANCE_RAD of the
+ * target for SETTLE_STEPS steps in a row (robust to encoder noise, which does
+ * not accumulate: the travelled angle telescopes to last minus first). */
 #define MOVE_TOLERANCE_RAD 1.0e-3
-#define REST_TOLERANCE_RAD 1.0e-7
-#define REST_STEPS 3u
+#define SETTLE_STEPS 20u
 
 static double wrap_pi(double angle)
 {
@@ -143,10 +143,10 @@ int rins_rotation_update(rins_rotation_t *rotation, double time_s, double encode
     /* Unwrapped angle turned so far, from the encoder (closes the moves). */
     if (isfinite(encoder_angle_rad)) {
         if (r->have_encoder) {
-            const double step = wrap_pi(encoder_angle_rad - r->last_encoder_rad);
-            r->travelled_rad += step;
-            r->rest_steps = (fabs(step) < REST_TOLERANCE_RAD) ? r->rest_steps + 1u : 0u;
+            r->travelled_rad += wrap_pi(encoder_angle_rad - r->last_encoder_rad);
         }
+        r->rest_steps = (r->moving && fabs(r->travelled_rad - r->move_target_rad) < MOVE_TOLERANCE_RAD)
+                            ? r->rest_steps + 1u : 0u;
         r->last_encoder_rad = encoder_angle_rad;
         r->have_encoder = 1;
     }
@@ -175,8 +175,7 @@ int rins_rotation_update(rins_rotation_t *rotation, double time_s, double encode
             start_move(r, next_leg(r), command);
             return 1;
         }
-        if (r->moving && fabs(r->travelled_rad - r->move_target_rad) < MOVE_TOLERANCE_RAD &&
-            r->rest_steps >= REST_STEPS) {
+        if (r->moving && r->rest_steps >= SETTLE_STEPS) {
             ++r->index;
             start_move(r, next_leg(r), command);
             return 1;
@@ -192,7 +191,7 @@ int rins_rotation_update(rins_rotation_t *rotation, double time_s, double encode
             return 1;
         }
         if (r->moving) {
-            if (fabs(r->travelled_rad - r->move_target_rad) < MOVE_TOLERANCE_RAD && r->rest_steps >= REST_STEPS) {
+            if (r->rest_steps >= SETTLE_STEPS) {
                 r->moving = 0;
                 r->index = (r->index + 1u) % r->config.n_positions;
                 r->dwell_until_s = time_s + r->config.dwell_s;
