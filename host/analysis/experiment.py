@@ -192,11 +192,32 @@ def _linear_table(em) -> tuple[dict[str, float], dict[str, np.ndarray]]:
     return table, series
 
 
+def error_model_case(case: Case) -> tuple[str, dict]:
+    """The error equations for one variant: table, series and each source's share."""
+    em = propagate_error_model(case.scenario)
+    table, series = _linear_table(em)
+    contributions = {}
+    for j, name in enumerate(em.sources):
+        pos = em.position_error_enu_m(j)[1:]
+        vel = em.velocity_error_enu_mps(j)[1:]
+        contributions[name] = {
+            "dP_h_max_nmi": float(np.hypot(pos[:, 0], pos[:, 1]).max()) / NMI,
+            "dV_h_max_mps": float(np.hypot(vel[:, 0], vel[:, 1]).max()),
+        }
+    noise_sigma_end = {
+        "dPe_sigma_m": float(em.sigma[-1, 5]), "dPn_sigma_m": float(em.sigma[-1, 6]),
+        "dVe_sigma_mps": float(em.sigma[-1, 3]), "dVn_sigma_mps": float(em.sigma[-1, 4]),
+    }
+    return case.key, {"table": table, "series": series, "contributions": contributions, "noise_sigma_end": noise_sigma_end}
+
+
 def run_experiment(duration_s: float | None = None, runs: int = 3, workers: int | None = None,
                    budget: bool = True, progress=None) -> ExperimentResult:
-    """Runs every case (in parallel processes) and the error-equation model."""
+    """Runs every case and the error-equation model of every variant, in
+    parallel processes."""
     t0 = time.perf_counter()
     cases = build_cases(duration_s, runs, budget)
+    main_cases = [c for c in cases if c.purpose == "main"]
     out = ExperimentResult()
     workers = workers or max(1, min(len(cases), os.cpu_count() or 1))
     if workers == 1:
@@ -204,34 +225,22 @@ def run_experiment(duration_s: float | None = None, runs: int = 3, workers: int 
             out.results[case.key] = run_case(case)
             if progress:
                 progress(case.key)
+        for case in main_cases:
+            key, em = error_model_case(case)
+            out.error_model[key] = em
     else:
         ctx = multiprocessing.get_context("fork")
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            futures = {pool.submit(run_case, case): case for case in cases}
+            futures = [pool.submit(run_case, case) for case in cases]
+            models = [pool.submit(error_model_case, case) for case in main_cases]
             for future in as_completed(futures):
                 result = future.result()
                 out.results[result.case.key] = result
                 if progress:
                     progress(result.case.key)
-    for case in cases:
-        if case.purpose != "main":
-            continue
-        em = propagate_error_model(case.scenario)
-        table, series = _linear_table(em)
-        contributions = {}
-        for j, name in enumerate(em.sources):
-            pos = em.position_error_enu_m(j)[1:]
-            vel = em.velocity_error_enu_mps(j)[1:]
-            contributions[name] = {
-                "dP_h_max_nmi": float(np.hypot(pos[:, 0], pos[:, 1]).max()) / NMI,
-                "dV_h_max_mps": float(np.hypot(vel[:, 0], vel[:, 1]).max()),
-            }
-        noise_sigma_24h = {
-            "dPe_sigma_m": float(em.sigma[-1, 5]), "dPn_sigma_m": float(em.sigma[-1, 6]),
-            "dVe_sigma_mps": float(em.sigma[-1, 3]), "dVn_sigma_mps": float(em.sigma[-1, 4]),
-        }
-        out.error_model[case.key] = {"table": table, "series": series, "contributions": contributions,
-                                     "noise_sigma_end": noise_sigma_24h}
+            for future in models:
+                key, em = future.result()
+                out.error_model[key] = em
     out.wall_s = time.perf_counter() - t0
     return out
 

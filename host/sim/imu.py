@@ -109,7 +109,9 @@ def ideal_increments(
     delta = omega_prev tau + accel tau^2 / 2 small, so cos and sin of theta
     come from those of theta_prev by the angle-sum rule (two library calls per
     step instead of six)."""
-    table_turn = omega_prev * step_s + 0.5 * accel * step_s * step_s
+    steady = bool(np.all(accel == 0.0)) and bool(np.all(omega_prev == omega_prev[0]))
+    # (a == 0 makes the acceleration term exactly 0.0: the same bits either way)
+    table_turn = omega_prev * step_s if steady else omega_prev * step_s + 0.5 * accel * step_s * step_s
     c0 = np.cos(theta_prev)
     s0 = np.sin(theta_prev)
     if trajectory.stationary:
@@ -124,12 +126,16 @@ def ideal_increments(
         omega_b, f_b = body_rate_and_specific_force(trajectory.state(np.zeros(1)))
         omega_b = omega_b[0]
         f_b = f_b[0]
-        lam = omega_prev * step_s
+        # A steady table (the usual case) has one lam for the whole chunk: the
+        # series is then evaluated once, with the same IEEE operations.
+        lam = float(omega_prev[0]) * step_s if steady else omega_prev * step_s
         l2 = lam * lam
         mean_cos_delta = 1.0 - l2 / 6.0 * (1.0 - l2 / 20.0 * (1.0 - l2 / 42.0))
         mean_sin_delta = lam * (0.5 - l2 / 24.0 * (1.0 - l2 / 30.0 * (1.0 - l2 / 56.0)))
         general = (accel != 0.0) | (np.abs(lam) > 0.02)
         if np.any(general):
+            mean_cos_delta = np.broadcast_to(mean_cos_delta, accel.shape).copy()
+            mean_sin_delta = np.broadcast_to(mean_sin_delta, accel.shape).copy()
             idx = np.nonzero(general)[0]
             a_c = np.zeros(idx.size)
             a_s = np.zeros(idx.size)
@@ -144,9 +150,14 @@ def ideal_increments(
         sw = s0 * mean_cos_delta + c0 * mean_sin_delta
         dtheta = np.empty((3, t_start.shape[0]))
         dv = np.empty((3, t_start.shape[0]))
+        tmp = np.empty(t_start.shape[0])
         for out, v in ((dtheta, omega_b), (dv, f_b)):
-            out[0] = step_s * (cw * v[0] + sw * v[1])
-            out[1] = step_s * (cw * v[1] - sw * v[0])
+            np.multiply(cw, v[0], out=out[0])
+            out[0] += np.multiply(sw, v[1], out=tmp)
+            out[0] *= step_s
+            np.multiply(cw, v[1], out=out[1])
+            out[1] -= np.multiply(sw, v[0], out=tmp)
+            out[1] *= step_s
             out[2] = step_s * v[2]
         dtheta[2] += table_turn
         return dtheta, dv
