@@ -80,7 +80,8 @@ $(VENV)/.stamp: requirements.txt pyproject.toml
 	@test -x $(VPY) || $(PYTHON) -m venv $(VENV)
 	@$(VPY) -m pip install -q pip==26.3
 	@$(VPY) -m pip install -q -r requirements.txt
-	@$(VPY) -m pip install -q --no-deps --no-build-isolation -e .
+	@$(VPY) -m pip install -q --no-deps --no-build-isolation -e . > $(VENV)/install.log 2>&1 || { cat $(VENV)/install.log; exit 1; }
+	@echo "venv: ready ($(VENV))"
 	@touch $@
 
 venv: $(VENV)/.stamp

@@ -9,6 +9,7 @@ the two, not their sum.
 
 from __future__ import annotations
 
+import math
 import queue
 import threading
 from dataclasses import dataclass
@@ -55,8 +56,6 @@ def nav_config(scenario: Scenario, initial_encoder_rad: float) -> core.NavConfig
     cfg.longitude_rad = i.longitude_rad
     cfg.height_m = i.height_m
     if s.trajectory.kind == "ship":
-        import math
-
         t = s.trajectory
         cfg.velocity_enu_mps[0] = t.speed_mps * math.sin(t.course_rad)
         cfg.velocity_enu_mps[1] = t.speed_mps * math.cos(t.course_rad)

@@ -29,6 +29,7 @@ import math
 import os
 import socket
 import subprocess
+import tempfile
 import time
 from collections import deque
 from dataclasses import dataclass, field, replace
@@ -132,8 +133,16 @@ class CommandSchedule:
         self._next = 1
         self.applied: list[tuple[int, Command]] = []
         self.known_through = 0  # every command acting at a step <= this is in
+        self._initial_seen = False
+
+    @property
+    def has_initial_command(self) -> bool:
+        """The firmware's start-up command (issued at step 0) is in."""
+        return self._initial_seen
 
     def add(self, issued_at: int, command: Command) -> int:
+        if issued_at == 0:
+            self._initial_seen = True
         step = 1 if issued_at == 0 else issued_at + self.latency
         if step < self._next:
             raise RuntimeError(f"turntable command issued at step {issued_at} arrived too late (step {step} generated)")
@@ -146,9 +155,11 @@ class CommandSchedule:
             self.follower.command(cmd)
             self.applied.append((s, cmd))
         a = float(self.follower.accelerations(1)[0])
-        # the follower plans from the rate the table has now: integrate it the
+        # the follower plans from the state the table has now: integrate it the
         # way propagate() does (omega + a T), so plans match the SIL bit for bit
-        self._state.omega_rad_s = self._state.omega_rad_s + a * self.step_s
+        omega = self._state.omega_rad_s
+        self._state.theta_rad = float(self._state.theta_rad) + omega * self.step_s + 0.5 * a * self.step_s * self.step_s
+        self._state.omega_rad_s = omega + a * self.step_s
         self._next += 1
         return a
 
@@ -339,6 +350,7 @@ def numpy_dtype(message: str) -> np.dtype:
 
 
 _IMU_DTYPE = numpy_dtype("IMU_SAMPLE")
+_ENCODER_RATE_SCALE = dbc.database().get_message_by_name("TT_ENCODER").get_signal_by_name("rate").scale
 _ENCODER_DTYPE = numpy_dtype("TT_ENCODER")
 
 
@@ -355,7 +367,7 @@ def block_frames(chunk, first_seq: int) -> tuple[list[bytes], list[bytes]]:
     enc = np.zeros(n, dtype=_ENCODER_DTYPE)
     enc["seq"] = seq
     enc["angle"] = encoder_counts(chunk.encoder_rad)
-    enc["rate"] = np.clip(np.round(chunk.table_rate_rad_s / 1e-4), -32768, 32767)
+    enc["rate"] = np.clip(np.round(chunk.table_rate_rad_s / _ENCODER_RATE_SCALE), -32768, 32767)
     imu_blob = imu.tobytes()
     enc_blob = enc.tobytes()
     a = _IMU_DTYPE.itemsize
@@ -387,12 +399,24 @@ def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:
     schedule = CommandSchedule(s, latency)
     sim = Simulation(s, chunk_steps=o.block, turntable_source=schedule)
     config_text = firmware_config_text(s, sim.initial_encoder_rad, o.imu_timeout_s)
-    config_path = (out_dir if out_dir is not None else Path(os.environ.get("TMPDIR", "/tmp"))) / f"rins-fw-{os.getpid()}.conf"
-    config_path.write_text(config_text)
+    if out_dir is not None:
+        config_path = out_dir / "rins-fw.conf"
+        config_path.write_text(config_text)
+    else:
+        handle_, name = tempfile.mkstemp(prefix="rins-fw-", suffix=".conf")
+        with os.fdopen(handle_, "w") as f:
+            f.write(config_text)
+        config_path = Path(name)
 
     monitor = MavlinkMonitor(o.mavlink)
     fw_port = _free_udp_port() if o.can == "udp" else None
-    bus, fw_can = open_bus(o.can, fw_port)
+    try:
+        bus, fw_can = open_bus(o.can, fw_port)
+    except Exception:
+        monitor.close()
+        if out_dir is None:
+            config_path.unlink(missing_ok=True)
+        raise
     logger = can.Logger(str(out_dir / "can.log")) if (out_dir is not None and o.can_log) else None
     fw_cmd = [str(o.firmware), "--config", str(config_path), "--can", fw_can,
               "--mavlink", f"udp:127.0.0.1:{monitor.port}", "--exit-on-end", "--quiet"]
@@ -434,7 +458,7 @@ def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:
             last_ack = max(last_ack, seq)
         elif fid == ids["TT_COMMAND"]:
             seq, mode, rate, angle = values
-            if seq == 0 and schedule.applied or (seq == 0 and 1 in schedule._pending):
+            if seq == 0 and schedule.has_initial_command:
                 return  # the start-up command repeats until the first sample
             host["tt_commands"] += 1
             schedule.add(seq, Command(int(mode), float(rate), float(angle)))
@@ -471,11 +495,11 @@ def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:
     try:
         # Wait for the firmware's hello: TT_COMMAND(0) then FW_ACK(0).
         deadline = time.monotonic() + 10.0
-        while 1 not in schedule._pending and time.monotonic() < deadline:
+        while not schedule.has_initial_command and time.monotonic() < deadline:
             if firmware.poll() is not None:
                 raise RuntimeError(f"rins-fw exited at start: {firmware.stderr.read().strip()}")
             pump(0.05)
-        if 1 not in schedule._pending:
+        if not schedule.has_initial_command:
             raise RuntimeError("rins-fw did not announce itself (no TT_COMMAND(0) within 10 s)")
         schedule.known_through = latency  # commands issued at steps <= 0 are in
 
@@ -555,6 +579,11 @@ def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:
         while firmware.poll() is None and time.monotonic() < deadline:
             pump(0.05)
         pump(0.2)
+    except BaseException:
+        monitor.close()
+        if out_dir is None:
+            config_path.unlink(missing_ok=True)
+        raise
     finally:
         if firmware.poll() is None:
             firmware.terminate()
@@ -572,7 +601,9 @@ def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:
     host["frames_sent"] = sender.frames_sent
     host["last_ack"] = last_ack
     host["frames_sent_by_id"] = {f"0x{k:03X}": v for k, v in sorted(sender.sent.items())}
-    expected_drops = len(drop_imu)
+    # samples the firmware must fill: the dropped ones, and each one sent after
+    # its successor (reorder: filled when the successor arrives, then late)
+    expected_drops = len(drop_imu) + len(reorder_imu)
     firmware_counters = {**fw_status, **fw_status2, "faults_seen": faults_seen, "exit_code": firmware.returncode,
                          "stderr": fw_stderr.strip()}
     lost = int(fw_status.get("imu_missing", 0)) - expected_drops

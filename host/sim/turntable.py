@@ -171,7 +171,6 @@ class CommandFollower:
         self.step_s = step_s
         self.state = state
         self._queue = np.zeros(0)
-        self._hold_rate = state.omega_rad_s
 
     def command(self, cmd: Command) -> None:
         c = self.config

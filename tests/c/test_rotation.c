@@ -55,8 +55,9 @@ static int drive(rins_rotation_t *r, double seconds, rins_turntable_command_t *l
     int k;
     for (k = 0; k < (int)(seconds / 0.01); ++k) {
         rins_turntable_command_t cmd;
-        const double jitter = noise * sin(12.9898 * k) * 43758.5453;
-        const double reading = fmod(angle + noise * (jitter - floor(jitter) - 0.5) + 100 * TEST_PI, 2 * TEST_PI);
+        /* deterministic pseudo-noise in [-noise/2, noise/2) */
+        const double hash = sin(12.9898 * (double)k) * 43758.5453;
+        const double reading = fmod(angle + noise * (hash - floor(hash) - 0.5) + 100 * TEST_PI, 2 * TEST_PI);
         if (rins_rotation_update(r, 0.01 * k, reading, &cmd)) {
             if (n < max_log) {
                 log[n] = cmd;

@@ -315,7 +315,7 @@ def test_tt_encoder_by_hand() -> None:
     # seq 7, angle half a turn (2^31 counts), rate -1 count, status 1 (fault).
     data = bytes.fromhex("07000000" "00000080" "ffff" "01" "00")
     d = CODEC.decode(0x110, data)
-    assert d == {"seq": 7, "angle": math.pi, "rate": -0.0001, "status": 1}
+    assert d == {"seq": 7, "angle": math.pi, "rate": -0.001, "status": 1}  # 1e-3 rad/s a count
     assert same_values(d, DB.decode_message(0x110, data))
     assert CODEC.unpack_raw(0x110, data) == (7, 2**31, -1, 1)
     assert CODEC.encode("TT_ENCODER", d) == data

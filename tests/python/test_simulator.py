@@ -278,6 +278,8 @@ def test_reversing_and_positions_schemes_return_to_start():
 
 
 def test_command_follower_equals_the_continuous_plan_bit_for_bit():
+    # An invariant the HIL/SIL equality rests on: the HIL turntable obeying
+    # the firmware's RATE command moves exactly as the SIL scheme plans.
     step = 0.01
     plan = SchemePlan(SPIN, step)
     follower = CommandFollower(SPIN, step, TurntableState())
@@ -295,4 +297,5 @@ def test_encoder_reads_bias_and_quantises():
     th = np.array([0.1, 1.0])
     r = enc.read(th, np.zeros(2), np.zeros(2), th, np.zeros(2), np.zeros(2))
     assert np.all(np.abs(r - (th + units.ARCMIN)) <= 0.5 * units.ARCSEC + 1e-15)
-    assert np.allclose(r / units.ARCSEC, np.round(r / units.ARCSEC))
+    # whole arcseconds (to the encoder's own 2^-32 turn, 3e-4 arcsec)
+    np.testing.assert_allclose(r / units.ARCSEC, np.round(r / units.ARCSEC), rtol=0, atol=1e-3)

@@ -303,8 +303,11 @@ static int sample_status(const rins_imu_sample_t *sample)
 static int update_encoder(rins_nav_t *nav, double encoder_raw_rad)
 {
     if (!isfinite(encoder_raw_rad)) {
-        /* Carry the angle on at the last rate: the turntable cannot stop dead. */
+        /* Carry the angle on at the last rate: the turntable cannot stop dead.
+         * The raw reference moves on too, so the next good reading's change
+         * is one step's, not the sum over the gap. */
         nav->encoder_angle_rad = wrap_two_pi(nav->encoder_angle_rad + nav->encoder_rate_step_rad);
+        nav->encoder_raw_previous_rad += nav->encoder_rate_step_rad;
         ++nav->encoder_rejected;
         nav->health |= RINS_HEALTH_ENCODER_INVALID;
         return RINS_ERR_ENCODER_NOT_FINITE;

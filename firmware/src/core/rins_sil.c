@@ -10,6 +10,8 @@ int rins_sil_run(rins_nav_t *nav, const double *gyro_counts, const double *accel
     size_t k;
     size_t written = 0u;
     rins_imu_sample_t sample;
+    uint64_t samples_rejected0;
+    uint64_t encoder_rejected0;
 
     if (nav == NULL || tally == NULL || (n_samples > 0u && (gyro_counts == NULL || accel_counts == NULL ||
                                                             encoder_angle_rad == NULL))) {
@@ -22,11 +24,10 @@ int rins_sil_run(rins_nav_t *nav, const double *gyro_counts, const double *accel
         return RINS_ERR_STEP;
     }
     tally->steps = 0u;
-    tally->samples_rejected = 0u;
-    tally->encoder_rejected = 0u;
     tally->outputs = 0u;
+    samples_rejected0 = nav->samples_rejected;
+    encoder_rejected0 = nav->encoder_rejected;
     for (k = 0u; k < n_samples; ++k) {
-        int rc;
         sample.gyro_counts[0] = gyro_counts[3u * k];
         sample.gyro_counts[1] = gyro_counts[3u * k + 1u];
         sample.gyro_counts[2] = gyro_counts[3u * k + 2u];
@@ -34,12 +35,7 @@ int rins_sil_run(rins_nav_t *nav, const double *gyro_counts, const double *accel
         sample.accel_counts[1] = accel_counts[3u * k + 1u];
         sample.accel_counts[2] = accel_counts[3u * k + 2u];
         sample.encoder_angle_rad = encoder_angle_rad[k];
-        rc = rins_nav_step(nav, &sample);
-        if (rc == RINS_ERR_SAMPLE_NOT_FINITE || rc == RINS_ERR_SAMPLE_OUT_OF_RANGE) {
-            ++tally->samples_rejected;
-        } else if (rc == RINS_ERR_ENCODER_NOT_FINITE) {
-            ++tally->encoder_rejected;
-        }
+        (void)rins_nav_step(nav, &sample); /* bad samples are counted by the core */
         ++tally->steps;
         if (outputs != NULL && written < max_outputs && nav->steps % output_every == 0u) {
             rins_nav_get_solution(nav, &outputs[written]);
@@ -47,5 +43,7 @@ int rins_sil_run(rins_nav_t *nav, const double *gyro_counts, const double *accel
         }
     }
     tally->outputs = written;
+    tally->samples_rejected = nav->samples_rejected - samples_rejected0;
+    tally->encoder_rejected = nav->encoder_rejected - encoder_rejected0;
     return RINS_OK;
 }

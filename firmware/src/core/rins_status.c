@@ -50,7 +50,6 @@ static const status_text_t status_texts[] = {
     {RINS_ERR_NOT_INITIALISED, "navigation not initialised", ""},
     {RINS_ERR_ROTATION_SCHEME, "rotation.scheme", "0 (none), 1 (continuous), 2 (reversing), 3 (positions)"},
     {RINS_ERR_ROTATION_RATE, "rotation.rate_rad_s", "(0, 10] rad/s in magnitude"},
-    {RINS_ERR_ROTATION_ACCELERATION, "rotation.acceleration_rad_s2", "(0, 100] rad/s^2"},
     {RINS_ERR_ROTATION_TURNS, "rotation.turns_per_reversal", "[1, 1000]"},
     {RINS_ERR_ROTATION_POSITIONS, "rotation.positions_rad", "1..8 positions in [-360, 360] deg, in rad"},
     {RINS_ERR_ROTATION_DWELL, "rotation.dwell_s", "[0, 86400] s"},

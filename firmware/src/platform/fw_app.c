@@ -116,6 +116,7 @@ void fw_app_status_frames(fw_app_t *app, fw_outbox_t *out)
     s2.steps = c->steps;
     s2.frames_sent = c->frames_sent;
     s2.samples_rejected = c->samples_rejected;
+    s2.outbox_overflow = c->outbox_overflow;
     if (rins_can_db_fw_status_pack(data, &s, sizeof data) > 0) {
         out_frame(app, out, RINS_CAN_DB_FW_STATUS_FRAME_ID, data, (uint8_t)sizeof data);
     }
@@ -146,13 +147,40 @@ static void describe(int code, const char *what, int index, char *error, size_t 
     }
 }
 
-int fw_app_init(fw_app_t *app, const fw_config_t *config, char *error, size_t error_size)
+/* The frames announcing the firmware: the scheme's first command, issued at
+ * step 0 from the initial encoder angle, and FW_ACK(0). */
+static void prepare_hello(fw_app_t *app)
 {
-    int rc;
     rins_turntable_command_t first;
     uint8_t data[RINS_CAN_DB_TT_COMMAND_LENGTH];
     struct rins_can_db_fw_ack_t ack;
     uint8_t ack_data[RINS_CAN_DB_FW_ACK_LENGTH];
+    rins_rotation_t probe = app->rotation;
+    if (rins_rotation_update(&probe, 0.0, app->config.nav.encoder_angle_rad, &first) == 0) {
+        first = rins_rotation_last_command(&probe);
+    }
+    app->rotation = probe; /* issued now: the scheduler does not issue it again at step 1 */
+    tt_command_frame(0u, &first, data);
+    memset(&app->hello[0], 0, sizeof app->hello);
+    app->hello[0].id = RINS_CAN_DB_TT_COMMAND_FRAME_ID;
+    app->hello[0].fd = 1u;
+    app->hello[0].brs = 1u;
+    app->hello[0].len = (uint8_t)sizeof data;
+    memcpy(app->hello[0].data, data, sizeof data);
+    ack.seq = 0u;
+    ack.health = 0u;
+    ack.faults = 0u;
+    (void)rins_can_db_fw_ack_pack(ack_data, &ack, sizeof ack_data);
+    app->hello[1].id = RINS_CAN_DB_FW_ACK_FRAME_ID;
+    app->hello[1].fd = 1u;
+    app->hello[1].brs = 1u;
+    app->hello[1].len = (uint8_t)sizeof ack_data;
+    memcpy(app->hello[1].data, ack_data, sizeof ack_data);
+}
+
+int fw_app_init(fw_app_t *app, const fw_config_t *config, char *error, size_t error_size)
+{
+    int rc;
 
     memset(app, 0, sizeof *app);
     app->config = *config;
@@ -176,26 +204,7 @@ int fw_app_init(fw_app_t *app, const fw_config_t *config, char *error, size_t er
     app->every_status = period_steps(config->nav.step_s, config->telemetry.status_hz);
     app->every_can_status = period_steps(config->nav.step_s, 1.0 / config->link.status_period_s);
 
-    /* The scheme's first command, issued at step 0 from the initial encoder angle. */
-    if (rins_rotation_update(&app->rotation, 0.0, config->nav.encoder_angle_rad, &first) == 0) {
-        first = rins_rotation_last_command(&app->rotation);
-    }
-    tt_command_frame(0u, &first, data);
-    memset(&app->hello[0], 0, sizeof app->hello);
-    app->hello[0].id = RINS_CAN_DB_TT_COMMAND_FRAME_ID;
-    app->hello[0].fd = 1u;
-    app->hello[0].brs = 1u;
-    app->hello[0].len = (uint8_t)sizeof data;
-    memcpy(app->hello[0].data, data, sizeof data);
-    ack.seq = 0u;
-    ack.health = 0u;
-    ack.faults = 0u;
-    (void)rins_can_db_fw_ack_pack(ack_data, &ack, sizeof ack_data);
-    app->hello[1].id = RINS_CAN_DB_FW_ACK_FRAME_ID;
-    app->hello[1].fd = 1u;
-    app->hello[1].brs = 1u;
-    app->hello[1].len = (uint8_t)sizeof ack_data;
-    memcpy(app->hello[1].data, ack_data, sizeof ack_data);
+    prepare_hello(app);
     return 0;
 }
 
@@ -221,9 +230,17 @@ static double wrap_pi(double a)
 }
 
 /* The encoder angle to use for sample seq, or NaN (the core extrapolates). */
+/* The encoder angle to use for sample seq, or NaN (the core extrapolates).
+ * A reading is checked against the prediction from the last accepted one
+ * (its angle plus the last accepted rate times the steps since), so a gap in
+ * the readings does not make every later reading look like a jump; after
+ * link.encoder_stale_steps rejections in a row the reading is taken as the
+ * new reference (the table really is there). */
 static double encoder_for(fw_app_t *app, uint32_t seq, fw_outbox_t *out)
 {
     double angle;
+    double predicted;
+    ++app->encoder_steps_since_used;
     if (!app->encoder_valid || app->encoder_seq != seq) {
         ++app->encoder_missed;
         if (app->encoder_missed >= app->config.link.encoder_stale_steps) {
@@ -239,11 +256,22 @@ static double encoder_for(fw_app_t *app, uint32_t seq, fw_outbox_t *out)
         return NOT_A_NUMBER;
     }
     angle = app->encoder_angle_rad;
-    if (app->have_used_encoder && fabs(wrap_pi(angle - app->last_used_encoder_rad)) > app->config.link.encoder_jump_rad) {
-        ++app->counters.encoder_jump;
-        fault(app, out, FW_FAULT_ENCODER_JUMP, "turntable encoder jumped: reading rejected");
-        return NOT_A_NUMBER;
+    if (app->have_used_encoder) {
+        predicted = app->last_used_encoder_rad + app->encoder_rate_step_rad * (double)app->encoder_steps_since_used;
+        if (fabs(wrap_pi(angle - predicted)) > app->config.link.encoder_jump_rad &&
+            app->encoder_rejected_in_row < app->config.link.encoder_stale_steps) {
+            ++app->encoder_rejected_in_row;
+            ++app->counters.encoder_jump;
+            fault(app, out, FW_FAULT_ENCODER_JUMP, "turntable encoder jumped: reading rejected");
+            return NOT_A_NUMBER;
+        }
+        app->encoder_rate_step_rad =
+            (app->encoder_rejected_in_row == 0u)
+                ? wrap_pi(angle - app->last_used_encoder_rad) / (double)app->encoder_steps_since_used
+                : 0.0; /* re-referenced after a run of rejections: the rate is learnt again */
     }
+    app->encoder_rejected_in_row = 0u;
+    app->encoder_steps_since_used = 0u;
     app->last_used_encoder_rad = angle;
     app->have_used_encoder = 1;
     return angle;
@@ -290,9 +318,12 @@ static void telemetry_due(fw_app_t *app, fw_outbox_t *out)
     item->telemetry.time_boot_ms = (uint32_t)((double)k * app->config.nav.step_s * 1000.0 + 0.5);
 }
 
-/* One navigation step for sample seq; counts == NULL fills a missing sample. */
+/* One navigation step for sample seq; gyro == NULL fills a missing sample
+ * (the core holds the last increments).  Telemetry and status go out on the
+ * steps of received samples only: a long gap fill must not flood the outbox. */
 static void step(fw_app_t *app, uint32_t seq, const double *gyro, const double *accel, double encoder, fw_outbox_t *out)
 {
+    const int filling = (gyro == NULL);
     rins_imu_sample_t sample;
     rins_turntable_command_t command;
     int i;
@@ -304,8 +335,9 @@ static void step(fw_app_t *app, uint32_t seq, const double *gyro, const double *
     }
     sample.encoder_angle_rad = encoder;
     rc = rins_nav_step(&app->nav, &sample);
-    if (rc == RINS_ERR_SAMPLE_NOT_FINITE || rc == RINS_ERR_SAMPLE_OUT_OF_RANGE) {
+    if (!filling && (rc == RINS_ERR_SAMPLE_NOT_FINITE || rc == RINS_ERR_SAMPLE_OUT_OF_RANGE)) {
         ++app->counters.samples_rejected;
+        fault(app, out, FW_FAULT_SAMPLE_REJECTED, "IMU sample rejected by the navigation");
     }
     ++app->counters.steps;
     app->last_seq = seq;
@@ -318,6 +350,9 @@ static void step(fw_app_t *app, uint32_t seq, const double *gyro, const double *
             tt_command_frame(seq, &command, data);
             out_frame(app, out, RINS_CAN_DB_TT_COMMAND_FRAME_ID, data, (uint8_t)sizeof data);
         }
+    }
+    if (filling) {
+        return;
     }
     telemetry_due(app, out);
     if (app->every_can_status != 0u && app->counters.steps % app->every_can_status == 0u) {
@@ -343,11 +378,13 @@ static void on_imu(fw_app_t *app, const struct rins_can_db_imu_sample_t *m, fw_o
         ++app->counters.imu_duplicate;
         fault(app, out, FW_FAULT_IMU_DUPLICATE, "IMU sample repeated: dropped");
         app->ack_pending = 1;
+        app->faults_step = 0u;
         return;
     }
     if ((uint32_t)(seq - app->last_seq) > 0x80000000u) {
         ++app->counters.imu_out_of_order;
         fault(app, out, FW_FAULT_IMU_OUT_OF_ORDER, "IMU sample out of order: dropped");
+        app->faults_step = 0u;
         return;
     }
     if (seq - app->last_seq > 1u) {
@@ -422,7 +459,11 @@ uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double no
         }
         if (m.command == 2u && !app->ended) {
             /* End of run: fill what is missing up to the last sample sent. */
-            if (app->started && m.last_seq > app->last_seq && m.last_seq - app->last_seq <= app->config.link.max_gap_steps) {
+            const uint32_t tail = m.last_seq - app->last_seq; /* wrap-safe */
+            if (app->started && tail > app->config.link.max_gap_steps && tail < 0x80000000u) {
+                ++app->counters.resyncs;
+                fault(app, out, FW_FAULT_RESYNC, "IMU run ended far past the last sample: not filled");
+            } else if (app->started && tail > 0u && tail <= app->config.link.max_gap_steps) {
                 uint32_t j;
                 fault(app, out, FW_FAULT_IMU_GAP, "IMU samples missing: held the last increments");
                 for (j = app->last_seq + 1u; j != m.last_seq + 1u; ++j) {
@@ -576,11 +617,18 @@ int fw_app_param_get(const fw_app_t *app, uint16_t index, char name[FW_PARAM_NAM
 static int restart_rotation(fw_app_t *app, const rins_rotation_config_t *cfg)
 {
     rins_rotation_t fresh;
+    const int running = app->rotation.running;
     if (rins_rotation_init(&fresh, cfg) != RINS_OK) {
         return -1;
     }
     app->config.rotation = *cfg;
     app->rotation = fresh;
+    /* A rotation stopped by command stays stopped; the new scheme starts
+     * when it is started again. */
+    rins_rotation_set_running(&app->rotation, running);
+    if (!app->started) {
+        prepare_hello(app);
+    }
     return 0;
 }
 

@@ -23,7 +23,9 @@
  *   IMU timeout     no sample for link.imu_timeout_s of wall time (late);
  *   encoder stale   no TT_ENCODER for the sample: the core extrapolates;
  *   encoder jump    a reading farther than link.encoder_jump_rad from the
- *                   last one: rejected, the core extrapolates;
+ *                   prediction (last accepted reading and rate): rejected,
+ *                   the core extrapolates; after link.encoder_stale_steps
+ *                   rejections in a row the reading becomes the reference;
  *   unknown frame   an identifier not in the DBC (for this node);
  *   malformed frame a known identifier with the wrong length or not FD.
  */
@@ -51,7 +53,8 @@
 #define FW_FAULT_IMU_SATURATED 0x0100u
 #define FW_FAULT_RESYNC 0x0200u
 #define FW_FAULT_ENCODER_FAULT 0x0400u
-#define FW_FAULT_COUNT 11
+#define FW_FAULT_SAMPLE_REJECTED 0x0800u
+#define FW_FAULT_COUNT 12
 
 /* What a telemetry item carries (MAVLink messages main.c sends for it). */
 #define FW_TEL_ATTITUDE 0x01u   /* ATTITUDE, ATTITUDE_QUATERNION */
@@ -122,6 +125,9 @@ typedef struct {
     double encoder_angle_rad;
     int have_used_encoder;
     double last_used_encoder_rad;
+    double encoder_rate_step_rad;      /* accepted change per step */
+    uint32_t encoder_steps_since_used;
+    uint32_t encoder_rejected_in_row;
     uint32_t encoder_missed;
     /* turntable command issued before the first sample (re-sent until it starts) */
     rins_can_frame_t hello[2];

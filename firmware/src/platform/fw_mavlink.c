@@ -197,7 +197,7 @@ void fw_mavlink_send_status(fw_mavlink_t *mav, const fw_app_t *app, uint16_t fau
     const uint32_t present = imu | turntable | link | nav;
     uint32_t health = present;
     uint32_t received;
-    if ((faults & (FW_FAULT_IMU_SATURATED)) != 0u || app->nav.samples_rejected != 0u) {
+    if ((faults & (FW_FAULT_IMU_SATURATED | FW_FAULT_SAMPLE_REJECTED)) != 0u) {
         health &= ~imu;
     }
     if ((faults & (FW_FAULT_ENCODER_STALE | FW_FAULT_ENCODER_JUMP | FW_FAULT_ENCODER_FAULT)) != 0u) {

@@ -298,11 +298,11 @@ static int run(const options_t *o, const fw_config_t *config)
         const fw_counters_t *c = &app.counters;
         fprintf(stderr,
                 "rins-fw: %lu steps; IMU frames %lu, missing %lu, duplicate %lu, out of order %lu, timeouts %lu; "
-                "encoder stale %lu, jumps %lu; unknown %lu, malformed %lu; frames sent %lu\n",
+                "encoder stale %lu, jumps %lu; unknown %lu, malformed %lu; frames sent %lu; outbox overflow %lu\n",
                 (unsigned long)c->steps, (unsigned long)c->imu_received, (unsigned long)c->imu_missing,
                 (unsigned long)c->imu_duplicate, (unsigned long)c->imu_out_of_order, (unsigned long)c->imu_timeouts,
                 (unsigned long)c->encoder_stale, (unsigned long)c->encoder_jump, (unsigned long)c->unknown_frames,
-                (unsigned long)c->malformed_frames, (unsigned long)c->frames_sent);
+                (unsigned long)c->malformed_frames, (unsigned long)c->frames_sent, (unsigned long)c->outbox_overflow);
     }
     (void)close(sig_fd);
     fw_mavlink_close(&mav);
