@@ -70,6 +70,7 @@ typedef struct {
     double travelled_rad;          /**< unwrapped encoder angle since init */
     double last_encoder_rad;
     double dwell_until_s;
+    double move_deadline_s;        /**< a move not confirmed by then is taken as done */
     uint32_t rest_steps;           /**< consecutive steps settled at the move's target */
     int have_encoder;
     rins_turntable_command_t last;

@@ -76,6 +76,7 @@ int rins_rotation_init(rins_rotation_t *rotation, const rins_rotation_config_t *
     rotation->travelled_rad = 0.0;
     rotation->last_encoder_rad = 0.0;
     rotation->dwell_until_s = 0.0;
+    rotation->move_deadline_s = 0.0;
     rotation->rest_steps = 0u;
     rotation->have_encoder = 0;
     rotation->last.mode = RINS_TURNTABLE_STOP;
@@ -109,11 +110,15 @@ static void issue(rins_rotation_t *r, rins_turntable_mode_t mode, double rate, d
     r->command_pending = 0;
 }
 
-static void start_move(rins_rotation_t *r, double angle, rins_turntable_command_t *command)
+static void start_move(rins_rotation_t *r, double time_s, double angle, rins_turntable_command_t *command)
 {
     r->moving = 1;
     r->rest_steps = 0u;
     r->move_target_rad = r->travelled_rad + angle;
+    /* Should the encoder never confirm the move (a table that stalls, an
+     * encoder that is lost), the scheme goes on after three times the move's
+     * duration at the rate plus a minute, instead of waiting for ever. */
+    r->move_deadline_s = time_s + 3.0 * fabs(angle) / fabs(r->config.rate_rad_s) + 60.0;
     issue(r, RINS_TURNTABLE_MOVE, fabs(r->config.rate_rad_s), angle, command);
 }
 
@@ -172,12 +177,12 @@ int rins_rotation_update(rins_rotation_t *rotation, double time_s, double encode
         return 0;
     case RINS_ROTATION_REVERSING:
         if (r->command_pending) {
-            start_move(r, next_leg(r), command);
+            start_move(r, time_s, next_leg(r), command);
             return 1;
         }
-        if (r->moving && r->rest_steps >= SETTLE_STEPS) {
+        if (r->moving && (r->rest_steps >= SETTLE_STEPS || time_s > r->move_deadline_s)) {
             ++r->index;
-            start_move(r, next_leg(r), command);
+            start_move(r, time_s, next_leg(r), command);
             return 1;
         }
         return 0;
@@ -191,7 +196,7 @@ int rins_rotation_update(rins_rotation_t *rotation, double time_s, double encode
             return 1;
         }
         if (r->moving) {
-            if (r->rest_steps >= SETTLE_STEPS) {
+            if (r->rest_steps >= SETTLE_STEPS || time_s > r->move_deadline_s) {
                 r->moving = 0;
                 r->index = (r->index + 1u) % r->config.n_positions;
                 r->dwell_until_s = time_s + r->config.dwell_s;
@@ -199,7 +204,7 @@ int rins_rotation_update(rins_rotation_t *rotation, double time_s, double encode
             return 0;
         }
         if (time_s >= r->dwell_until_s) {
-            start_move(r, next_position_move(r), command);
+            start_move(r, time_s, next_position_move(r), command);
             return 1;
         }
         return 0;
