@@ -262,11 +262,11 @@ class SensorTriad:
 
     def _quantise(self, counts_real: np.ndarray) -> np.ndarray:
         """Integer counts with the fraction carried over: counts_k =
-        floor(R + sum_{j<=k} c_j) - floor(R + sum_{j<k} c_j).  The integer and
-        fractional parts are summed separately so the running sum stays small.
-        Works in place on counts_real."""
-        whole = np.floor(counts_real)
-        frac = np.subtract(counts_real, whole, out=counts_real)
+        floor(R + sum_{j<=k} c_j) - floor(R + sum_{j<k} c_j), summing the
+        integer parts (trunc) and the fractional parts separately so that the
+        running sum stays small and exact to ~1e-11 count.  Works in place on
+        counts_real."""
+        frac, whole = np.modf(counts_real, out=(counts_real, np.empty_like(counts_real)))
         frac[:, 0] += self.state.remainder
         running = np.cumsum(frac, axis=1, out=frac)
         floors = np.floor(running)
@@ -285,7 +285,9 @@ def make_triads(scenario: Scenario) -> tuple[SensorTriad, SensorTriad, np.random
     """Gyro and accelerometer triads with their own random streams, and the
     encoder's stream, all derived from the scenario's seed."""
     streams = np.random.SeedSequence(scenario.seed).spawn(5)
-    rng = [np.random.Generator(np.random.PCG64(s)) for s in streams]
+    # SFC64: a small, fast generator that passes the usual statistical test
+    # batteries; one independent stream per use, so chunking never mixes them.
+    rng = [np.random.Generator(np.random.SFC64(s)) for s in streams]
     gyro = SensorTriad(scenario.gyro, scenario.step_s, rng[0], rng[1])
     accel = SensorTriad(scenario.accel, scenario.step_s, rng[2], rng[3])
     return gyro, accel, rng[4]

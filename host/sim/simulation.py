@@ -95,13 +95,16 @@ class Simulation:
         t_start = (steps - 1) * step
         dtheta, dv = ideal_increments(self.trajectory, t_start, step, theta_prev, omega_prev, accel)
         t_mid = t_start + 0.5 * step
-        # The accelerometer triad is measured in a worker thread while this
-        # one does the gyros and the encoder (numpy releases the GIL in its
+        # The accelerometer triad and the encoder are measured in a worker
+        # thread while this one does the gyros (numpy releases the GIL in its
         # loops); each has its own random stream, so the result is the same.
-        accel_job = self._pool.submit(lambda: np.ascontiguousarray(self.accel.measure(dv, t_mid).T))
+        def accel_and_encoder():
+            counts = np.ascontiguousarray(self.accel.measure(dv, t_mid).T)
+            return counts, self.encoder.read(theta_prev, omega_prev, accel, theta_end, omega_end, accel_all[1:])
+
+        job = self._pool.submit(accel_and_encoder)
         gyro_counts = np.ascontiguousarray(self.gyro.measure(dtheta, t_mid).T)
-        encoder = self.encoder.read(theta_prev, omega_prev, accel, theta_end, omega_end, accel_all[1:])
-        accel_counts = accel_job.result()
+        accel_counts, encoder = job.result()
 
         out_mask = steps % self.output_every == 0
         out_steps = steps[out_mask]

@@ -236,17 +236,32 @@ class Encoder:
         sample instant, delay < 0)."""
         c = self.config
         delay = c.encoder_delay_s
-        if delay >= 0.0:
-            true = angle_at(theta_prev, omega_prev, accel, self.step_s - delay)
+        if delay == 0.0:
+            reading = np.array(theta_next, dtype=float)  # the sample instant itself
+        elif delay > 0.0:
+            reading = angle_at(theta_prev, omega_prev, accel, self.step_s - delay)
         else:
-            true = angle_at(theta_next, omega_next, accel_next, -delay)
-        reading = true + c.encoder_bias_rad
+            reading = angle_at(theta_next, omega_next, accel_next, -delay)
+        reading += c.encoder_bias_rad
         if c.encoder_noise_rad > 0.0:
-            reading = reading + c.encoder_noise_rad * self.rng.standard_normal(np.shape(true))
+            # single-precision standard normals: plenty for an angle noise
+            reading += c.encoder_noise_rad * self.rng.standard_normal(reading.shape, dtype=np.float32)
         if c.encoder_resolution_rad > 0.0:
-            reading = np.floor(reading / c.encoder_resolution_rad + 0.5) * c.encoder_resolution_rad
-        counts = np.mod(np.floor(np.mod(reading, TWO_PI) / ENCODER_RAD_PER_COUNT + 0.5), ENCODER_COUNTS)
-        return counts * ENCODER_RAD_PER_COUNT
+            reading *= 1.0 / c.encoder_resolution_rad
+            reading += 0.5
+            np.floor(reading, out=reading)
+            reading *= c.encoder_resolution_rad
+        # to [0, 2 pi), then to whole counts of the 32-bit encoder
+        turns = np.floor(reading * (1.0 / TWO_PI))
+        turns *= TWO_PI
+        reading -= turns
+        reading *= 1.0 / ENCODER_RAD_PER_COUNT
+        reading += 0.5
+        np.floor(reading, out=reading)
+        reading[reading >= ENCODER_COUNTS] -= ENCODER_COUNTS
+        reading[reading < 0.0] += ENCODER_COUNTS
+        reading *= ENCODER_RAD_PER_COUNT
+        return reading
 
 
 def encoder_counts(angle_rad: np.ndarray) -> np.ndarray:
