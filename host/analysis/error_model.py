@@ -74,6 +74,16 @@ def _triad_error_terms(triad: TriadConfig) -> tuple[np.ndarray, np.ndarray, np.n
     return m_inv @ (e - m), m_inv @ np.asarray(triad.bias), m_inv
 
 
+def _matrix_error_only(triad: TriadConfig, kind: str) -> np.ndarray:
+    """M^-1 (E - M) of the triad with only its scale factors (kind *_sf) or
+    only its misalignments (kind *_mis)."""
+    zero3 = (0.0,) * 3
+    only = TriadConfig(alpha_rad=triad.alpha_rad, beta_rad=triad.beta_rad, model=triad.model,
+                       scale_factor=triad.scale_factor if kind.endswith("_sf") else zero3,
+                       misalignment_rad=triad.misalignment_rad if kind.endswith("_mis") else (zero3,) * 3)
+    return _triad_error_terms(only)[0]
+
+
 def _sources(s: Scenario) -> list[tuple[str, str, object]]:
     """The deterministic error sources present in a scenario: (name, kind, detail)."""
     out: list[tuple[str, str, object]] = []
@@ -186,20 +196,10 @@ def propagate_error_model(scenario: Scenario, step_s: float = 1.0) -> ErrorModel
                 d_s = np.broadcast_to(accel_minv[:, detail] * s.accel.bias[detail], (nb * 5, 3))
                 inputs[:, DV, j] = np.einsum("nij,nj->ni", c_s_n, d_s)[:, :2]
             elif kind in ("gyro_sf", "gyro_mis"):
-                triad = s.gyro
-                only = TriadConfig(alpha_rad=triad.alpha_rad, beta_rad=triad.beta_rad, model=triad.model,
-                                   scale_factor=triad.scale_factor if kind == "gyro_sf" else (0.0,) * 3,
-                                   misalignment_rad=triad.misalignment_rad if kind == "gyro_mis" else ((0.0,) * 3,) * 3)
-                k_mat = _triad_error_terms(only)[0]
-                d_s = omega_is_s @ k_mat.T
+                d_s = omega_is_s @ _matrix_error_only(s.gyro, kind).T
                 inputs[:, PSI, j] = -np.einsum("nij,nj->ni", c_s_n, d_s)
             elif kind in ("accel_sf", "accel_mis"):
-                triad = s.accel
-                only = TriadConfig(alpha_rad=triad.alpha_rad, beta_rad=triad.beta_rad, model=triad.model,
-                                   scale_factor=triad.scale_factor if kind == "accel_sf" else (0.0,) * 3,
-                                   misalignment_rad=triad.misalignment_rad if kind == "accel_mis" else ((0.0,) * 3,) * 3)
-                k_mat = _triad_error_terms(only)[0]
-                d_s = f_s @ k_mat.T
+                d_s = f_s @ _matrix_error_only(s.accel, kind).T
                 inputs[:, DV, j] = np.einsum("nij,nj->ni", c_s_n, d_s)[:, :2]
         # step average of the input, times the step: the forcing of each step
         forcing = (inputs * w[:, :, None]).reshape(nb, 5, N_STATE, n_src).sum(axis=1) * step_s
