@@ -100,8 +100,8 @@ def parse_injection(text: str) -> Injection:
 @dataclass
 class HilOptions:
     can: str = "udp"  # "udp" or "socketcan:IFNAME"
-    window: int = 64
-    block: int = 64
+    window: int | None = None  # default: 128 over UDP; 32 over SocketCAN (vcan's socket queues are short)
+    block: int = 128
     latency: int | None = None  # steps; default block + window + 1
     speed: float = 0.0  # 0: as fast as possible; 1: real time
     mavlink: str = "udpin:127.0.0.1:0"  # where the monitor listens (and the firmware sends)
@@ -383,7 +383,7 @@ def _jumped(frame: bytes, codec) -> bytes:
 
 def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:
     s = scenario
-    o = options
+    o = replace(options, window=options.window or (32 if options.can.startswith("socketcan") else 128))
     latency = o.latency if o.latency is not None else o.block + o.window + 1
     if latency < o.block + o.window + 1:
         raise ValueError(f"latency {latency} steps is below block + window + 1 = {o.block + o.window + 1}")
@@ -701,7 +701,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", type=Path)
     p.add_argument("--duration", help="override the scenario's duration, e.g. '10 min'")
     p.add_argument("--can", default="udp", help="'udp' (cannelloni on 127.0.0.1, default) or socketcan:IFNAME")
-    p.add_argument("--window", type=int, default=64, help="samples in flight before waiting for acks (default 64)")
+    p.add_argument("--window", type=int, default=None,
+                   help="samples in flight before waiting for acks (default 128 over UDP, 32 over SocketCAN)")
     p.add_argument("--speed", type=float, default=0.0, help="1 = real time, 0 = as fast as possible (default)")
     p.add_argument("--mavlink", default="udpin:127.0.0.1:14550", help="where the MAVLink monitor listens (udpin:HOST:PORT)")
     p.add_argument("--inject", action="append", default=[], metavar="FAULT",
@@ -723,7 +724,7 @@ def run_cli(args: argparse.Namespace) -> int:
         injections = [parse_injection(x) for x in args.inject]
     except ValueError as exc:
         raise SystemExit(f"rins hil: {exc}")
-    if args.window < 1 or args.window > 1000:
+    if args.window is not None and not 1 <= args.window <= 1000:
         raise SystemExit("rins hil: --window: allowed 1 .. 1000")
     if args.speed < 0 or args.speed > 1000:
         raise SystemExit("rins hil: --speed: allowed 0 (as fast as possible) .. 1000")
