@@ -48,6 +48,15 @@ static void test_vector_basics(void **state)
     assert_near(rins_vec3_norm(rins_vec3(3.0, 4.0, 12.0)), 13.0, 1e-15);
 }
 
+static void test_wrap_pi(void **state)
+{
+    (void)state;
+    assert_near(rins_wrap_pi(3.0 * TEST_PI), TEST_PI, 1e-15); /* (-pi, pi]: +pi stays */
+    assert_near(rins_wrap_pi(-TEST_PI), TEST_PI, 1e-15);
+    assert_near(rins_wrap_pi(0.25 - 4.0 * TEST_PI), 0.25, 1e-14);
+    assert_near(rins_wrap_pi(-0.1), -0.1, 0.0);
+}
+
 static void test_frame_rotation_known(void **state)
 {
     /* Frame b turned +90 deg about z: the a-frame x axis is b's -y axis. */
@@ -228,6 +237,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_vector_basics),
+        cmocka_unit_test(test_wrap_pi),
         cmocka_unit_test(test_frame_rotation_known),
         cmocka_unit_test(test_quaternion_known_rotation),
         cmocka_unit_test(test_rotation_vector_series_matches_closed_form),

@@ -42,6 +42,22 @@ typedef struct {
     double z;
 } rins_quat_t;
 
+/* ----------------------------------------------------------------- angles */
+
+/** angle wrapped to (-pi, pi]; meant for angles a few turns out at most
+ *  (encoder differences, headings), which it wraps exactly by adding turns. */
+static inline double rins_wrap_pi(double angle)
+{
+    const double pi = 3.14159265358979323846;
+    while (angle > pi) {
+        angle -= 2.0 * pi;
+    }
+    while (angle <= -pi) {
+        angle += 2.0 * pi;
+    }
+    return angle;
+}
+
 /* ---------------------------------------------------------------- vectors */
 
 /** Builds a vector from its three components. */

@@ -102,21 +102,9 @@ static int validate_config(const rins_nav_config_t *c, int *bad_index)
     return RINS_OK;
 }
 
-static double wrap_pi(double angle)
-{
-    /* (-pi, pi]; the argument is at most a few turns from the range. */
-    while (angle > RINS_LIMIT_PI) {
-        angle -= RINS_LIMIT_TWO_PI;
-    }
-    while (angle <= -RINS_LIMIT_PI) {
-        angle += RINS_LIMIT_TWO_PI;
-    }
-    return angle;
-}
-
 static double wrap_two_pi(double angle)
 {
-    const double w = wrap_pi(angle);
+    const double w = rins_wrap_pi(angle);
     return (w < 0.0) ? w + RINS_LIMIT_TWO_PI : w;
 }
 
@@ -312,7 +300,7 @@ static int update_encoder(rins_nav_t *nav, double encoder_raw_rad)
         nav->health |= RINS_HEALTH_ENCODER_INVALID;
         return RINS_ERR_ENCODER_NOT_FINITE;
     }
-    nav->encoder_rate_step_rad = wrap_pi(encoder_raw_rad - nav->encoder_raw_previous_rad);
+    nav->encoder_rate_step_rad = rins_wrap_pi(encoder_raw_rad - nav->encoder_raw_previous_rad);
     nav->encoder_raw_previous_rad = encoder_raw_rad;
     /* Latched encoder_delay_s before the IMU sample time: bring it forward
      * along the last step's change (linear in time). */
@@ -362,7 +350,7 @@ void rins_nav_get_solution(const rins_nav_t *nav, rins_solution_t *solution)
 
     solution->time_s = (double)nav->steps * nav->step_s;
     solution->latitude_rad = nav->latitude_rad;
-    solution->longitude_rad = wrap_pi(nav->longitude_rad);
+    solution->longitude_rad = rins_wrap_pi(nav->longitude_rad);
     solution->height_m = nav->height_m;
     solution->velocity_enu_mps[0] = nav->velocity_n.x;
     solution->velocity_enu_mps[1] = nav->velocity_n.y;

@@ -6,6 +6,7 @@
 #include <math.h>
 #include <stddef.h>
 
+#include "rins/rins_math.h"
 #include "rins_limits.h"
 
 /* A move is done when the encoder has stayed within MOVE_TOLERANCE_RAD of the
@@ -13,17 +14,6 @@
  * not accumulate: the travelled angle telescopes to last minus first). */
 #define MOVE_TOLERANCE_RAD 1.0e-3
 #define SETTLE_STEPS 20u
-
-static double wrap_pi(double angle)
-{
-    while (angle > RINS_LIMIT_PI) {
-        angle -= RINS_LIMIT_TWO_PI;
-    }
-    while (angle <= -RINS_LIMIT_PI) {
-        angle += RINS_LIMIT_TWO_PI;
-    }
-    return angle;
-}
 
 static int validate(const rins_rotation_config_t *c)
 {
@@ -148,7 +138,7 @@ int rins_rotation_update(rins_rotation_t *rotation, double time_s, double encode
     /* Unwrapped angle turned so far, from the encoder (closes the moves). */
     if (isfinite(encoder_angle_rad)) {
         if (r->have_encoder) {
-            r->travelled_rad += wrap_pi(encoder_angle_rad - r->last_encoder_rad);
+            r->travelled_rad += rins_wrap_pi(encoder_angle_rad - r->last_encoder_rad);
         }
         r->rest_steps = (r->moving && fabs(r->travelled_rad - r->move_target_rad) < MOVE_TOLERANCE_RAD)
                             ? r->rest_steps + 1u : 0u;

@@ -218,17 +218,6 @@ void fw_app_hello(const fw_app_t *app, fw_outbox_t *out)
 
 /* --------------------------------------------------------------- stepping */
 
-static double wrap_pi(double a)
-{
-    while (a > PI) {
-        a -= TWO_PI;
-    }
-    while (a <= -PI) {
-        a += TWO_PI;
-    }
-    return a;
-}
-
 /* The encoder angle to use for sample seq, or NaN (the core extrapolates). */
 /* The encoder angle to use for sample seq, or NaN (the core extrapolates).
  * A reading is checked against the prediction from the last accepted one
@@ -258,7 +247,7 @@ static double encoder_for(fw_app_t *app, uint32_t seq, fw_outbox_t *out)
     angle = app->encoder_angle_rad;
     if (app->have_used_encoder) {
         predicted = app->last_used_encoder_rad + app->encoder_rate_step_rad * (double)app->encoder_steps_since_used;
-        if (fabs(wrap_pi(angle - predicted)) > app->config.link.encoder_jump_rad &&
+        if (fabs(rins_wrap_pi(angle - predicted)) > app->config.link.encoder_jump_rad &&
             app->encoder_rejected_in_row < app->config.link.encoder_stale_steps) {
             ++app->encoder_rejected_in_row;
             ++app->counters.encoder_jump;
@@ -267,7 +256,7 @@ static double encoder_for(fw_app_t *app, uint32_t seq, fw_outbox_t *out)
         }
         app->encoder_rate_step_rad =
             (app->encoder_rejected_in_row == 0u)
-                ? wrap_pi(angle - app->last_used_encoder_rad) / (double)app->encoder_steps_since_used
+                ? rins_wrap_pi(angle - app->last_used_encoder_rad) / (double)app->encoder_steps_since_used
                 : 0.0; /* re-referenced after a run of rejections: the rate is learnt again */
     }
     app->encoder_rejected_in_row = 0u;
