@@ -251,6 +251,7 @@ class HilResult:
     firmware: dict
     lost: int
     telemetry_messages: int
+    telemetry_lost: int
     statustext: list[str]
     nav_errors: dict
     commands: list
@@ -622,7 +623,7 @@ def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:
         scenario=s.name, transport=o.can, samples=n, wall_s=wall,
         realtime_factor=(n * s.step_s / wall) if wall > 0 else float("inf"),
         host=host, firmware=firmware_counters, lost=lost,
-        telemetry_messages=len(stream.messages), statustext=stream.texts(),
+        telemetry_messages=len(stream.messages), telemetry_lost=stream.lost, statustext=stream.texts(),
         nav_errors=nav_errors_from_telemetry(s, stream),
         commands=[{"step": k, "mode": c.mode, "rate_rad_s": c.rate_rad_s, "angle_rad": c.angle_rad} for k, c in schedule.applied],
         files=files,
@@ -740,7 +741,8 @@ def run_cli(args: argparse.Namespace) -> int:
     summary.pop("stream", None)
     fw = result.firmware
     print(f"{s.name}: {result.samples} samples over {result.transport} in {result.wall_s:.2f} s "
-          f"({result.realtime_factor:.0f}x real time)")
+          f"({result.realtime_factor:.0f}x real time); MAVLink: {result.telemetry_messages} messages, "
+          f"{result.telemetry_lost} lost")
     print(f"  frames: host sent {result.host['frames_sent']}, received {result.host['frames_received']}; "
           f"lost {result.lost}; firmware: IMU received {fw.get('imu_received')}, missing {fw.get('imu_missing')}, "
           f"duplicate {fw.get('imu_duplicate')}, out of order {fw.get('imu_out_of_order')}, "

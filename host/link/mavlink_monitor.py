@@ -21,6 +21,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 class ParsedStream:
     messages: list = field(default_factory=list)  # pymavlink message objects, in arrival order
     bad_data: int = 0
+    lost: int = 0  # messages missing, from the gaps in each sender's 8-bit sequence numbers
 
     def of_type(self, name: str) -> list:
         return [m for m in self.messages if m.get_type() == name]
@@ -76,12 +77,18 @@ class MavlinkMonitor:
         parser = mavlink2.MAVLink(None)
         parser.robust_parsing = True
         out = ParsedStream()
+        last_seq: dict[tuple[int, int], int] = {}
         for _, data, _ in list(self._raw):
             for msg in parser.parse_buffer(data) or []:
                 if msg.get_type() == "BAD_DATA":
                     out.bad_data += 1
-                else:
-                    out.messages.append(msg)
+                    continue
+                out.messages.append(msg)
+                source = (msg.get_srcSystem(), msg.get_srcComponent())
+                seq = msg.get_seq()
+                if source in last_seq:
+                    out.lost += (seq - last_seq[source] - 1) % 256
+                last_seq[source] = seq
         return out
 
     def wait_for(self, kind: str, timeout: float = 5.0, predicate=None):

@@ -63,6 +63,7 @@ def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
     pos = r.stream.of_type("GLOBAL_POSITION_INT")
     quat = r.stream.of_type("ATTITUDE_QUATERNION")
     local = r.stream.of_type("LOCAL_POSITION_NED")
+    assert r.telemetry_lost == 0  # not one MAVLink message lost (sequence numbers)
     assert len(att) == len(pos) == len(quat) == len(local) == 6000
     for m in att:
         t = sil[m.time_boot_ms]

@@ -86,15 +86,20 @@ void fw_mavlink_close(fw_mavlink_t *mav)
     }
 }
 
-static void send_to(fw_mavlink_t *mav, const struct sockaddr_in *to, const mavlink_message_t *msg)
+static void send_datagram(fw_mavlink_t *mav, const struct sockaddr_in *to, const uint8_t *data, size_t len)
 {
-    uint8_t buf[MAVLINK_MAX_PACKET_LEN];
-    const uint16_t len = mavlink_msg_to_send_buffer(buf, msg);
-    if (sendto(mav->fd, buf, len, 0, (const struct sockaddr *)to, sizeof *to) == (ssize_t)len) {
+    if (sendto(mav->fd, data, len, 0, (const struct sockaddr *)to, sizeof *to) == (ssize_t)len) {
         ++mav->sent;
     } else {
         ++mav->send_errors;
     }
+}
+
+static void send_to(fw_mavlink_t *mav, const struct sockaddr_in *to, const mavlink_message_t *msg)
+{
+    uint8_t buf[MAVLINK_MAX_PACKET_LEN];
+    const uint16_t len = mavlink_msg_to_send_buffer(buf, msg);
+    send_datagram(mav, to, buf, len);
 }
 
 static int same_address(const struct sockaddr_in *a, const struct sockaddr_in *b)
@@ -102,13 +107,32 @@ static int same_address(const struct sockaddr_in *a, const struct sockaddr_in *b
     return a->sin_port == b->sin_port && a->sin_addr.s_addr == b->sin_addr.s_addr;
 }
 
-/* The stream goes to the target, and to a GCS that has talked to us. */
+void fw_mavlink_flush(fw_mavlink_t *mav)
+{
+    if (mav->stream_len == 0u) {
+        return;
+    }
+    send_datagram(mav, &mav->target, mav->stream, mav->stream_len);
+    if (mav->have_peer && !same_address(&mav->peer, &mav->target)) {
+        send_datagram(mav, &mav->peer, mav->stream, mav->stream_len);
+    }
+    mav->stream_len = 0u;
+}
+
+/* The stream goes to the target, and to a GCS that has talked to us.
+ * Messages are packed back to back into datagrams of up to
+ * FW_MAVLINK_DATAGRAM bytes (MAVLink parsers read UDP as a byte stream), so a
+ * fast run sends a few datagrams per telemetry instant instead of ten; the
+ * datagram goes out when full or at fw_mavlink_flush(). */
 static void send_msg(fw_mavlink_t *mav, const mavlink_message_t *msg)
 {
-    send_to(mav, &mav->target, msg);
-    if (mav->have_peer && !same_address(&mav->peer, &mav->target)) {
-        send_to(mav, &mav->peer, msg);
+    uint8_t buf[MAVLINK_MAX_PACKET_LEN];
+    const uint16_t len = mavlink_msg_to_send_buffer(buf, msg);
+    if (mav->stream_len + len > sizeof mav->stream) {
+        fw_mavlink_flush(mav);
     }
+    memcpy(mav->stream + mav->stream_len, buf, len);
+    mav->stream_len += len;
 }
 
 /* A fixed-size MAVLink char field: zero-filled, not necessarily terminated. */

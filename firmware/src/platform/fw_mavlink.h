@@ -9,7 +9,8 @@
  * STATUSTEXT.  Answers PARAM_REQUEST_LIST, PARAM_REQUEST_READ, PARAM_SET
  * (PARAM_VALUE) and COMMAND_LONG (COMMAND_ACK).  Replies go to the sender;
  * the telemetry stream goes to the configured target (and to the last
- * sender, if different, so a GCS that talks to us hears us).
+ * sender, if different, so a GCS that talks to us hears us), several
+ * messages to a datagram.
  *
  * No library globals: every message is packed with the *_pack_status
  * variants against a mavlink_status_t this struct owns, and parsed with
@@ -26,8 +27,12 @@
 /* Generated; on the -isystem path, so its style is not held to our warnings. */
 #include <common/mavlink.h>
 
+#define FW_MAVLINK_DATAGRAM 1400
+
 typedef struct {
     int fd;
+    uint8_t stream[FW_MAVLINK_DATAGRAM];  /* telemetry not sent yet */
+    size_t stream_len;
     struct sockaddr_in target;
     int have_peer;
     struct sockaddr_in peer;
@@ -56,6 +61,9 @@ void fw_mavlink_send_status(fw_mavlink_t *mav, const fw_app_t *app, uint16_t fau
 
 /** A STATUSTEXT line. */
 void fw_mavlink_send_text(fw_mavlink_t *mav, uint8_t severity, const char *text);
+
+/** Sends the telemetry packed so far (main.c calls it after each batch of input). */
+void fw_mavlink_flush(fw_mavlink_t *mav);
 
 /** Reads every pending datagram and answers parameter and command messages. */
 void fw_mavlink_poll(fw_mavlink_t *mav, fw_app_t *app, fw_outbox_t *out);

@@ -224,6 +224,7 @@ static int run(const options_t *o, const fw_config_t *config)
                 o->mavlink_target, (unsigned)ntohs(local.sin_port));
     }
     fw_mavlink_send_text(&mav, 6u, "rins-fw started");
+    fw_mavlink_flush(&mav);
 
     for (;;) {
         struct pollfd fds[3];
@@ -280,6 +281,7 @@ static int run(const options_t *o, const fw_config_t *config)
             status = 1;
         }
         (void)rins_can_flush(&link);
+        fw_mavlink_flush(&mav);
         if (app.ended && !ended_reported) {
             ended_reported = 1;
             if (o->exit_on_end) {
@@ -294,6 +296,7 @@ static int run(const options_t *o, const fw_config_t *config)
     (void)rins_can_flush(&link);
     fw_mavlink_send_status(&mav, &app, fw_app_faults(&app));
     fw_mavlink_send_text(&mav, 5u, "rins-fw stopped");
+    fw_mavlink_flush(&mav);
     if (!o->quiet) {
         const fw_counters_t *c = &app.counters;
         fprintf(stderr,
