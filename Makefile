@@ -145,7 +145,7 @@ $(BUILD)/dbc-roundtrip: tools/dbc_roundtrip.c $(CAN_GEN_OBJ) $(CAN_GEN_H)
 
 # ----------------------------------------------------------------- C tests
 
-$(BUILD)/tests/%: tests/c/%.c tests/c/test_support.h $(BUILD)/librins_platform.a $(BUILD)/librins_core.a | deps-test
+$(BUILD)/tests/%: tests/c/%.c tests/c/test_support.h tests/c/test_can_support.h $(BUILD)/librins_platform.a $(BUILD)/librins_core.a | deps-test
 	@mkdir -p $(@D)
 	$(CC) $(WARNINGS) -Wno-missing-prototypes $(OPT) $(PLATFORM_INCLUDES) $< $(BUILD)/librins_platform.a $(BUILD)/librins_core.a -lcmocka -lm -o $@
 
@@ -153,7 +153,7 @@ $(BUILD)/san/obj/core/%.o: firmware/src/core/%.c $(CORE_HDR) | deps-build
 	@mkdir -p $(@D)
 	$(CC) $(WARNINGS) -O1 -g $(SAN) $(INCLUDES) -c $< -o $@
 
-$(BUILD)/san/tests/%: tests/c/%.c tests/c/test_support.h $(CORE_OBJ_SAN) $(PLATFORM_OBJ_SAN) $(CAN_GEN_OBJ_SAN) | deps-test
+$(BUILD)/san/tests/%: tests/c/%.c tests/c/test_support.h tests/c/test_can_support.h $(CORE_OBJ_SAN) $(PLATFORM_OBJ_SAN) $(CAN_GEN_OBJ_SAN) | deps-test
 	@mkdir -p $(@D)
 	$(CC) $(WARNINGS) -Wno-missing-prototypes -O1 -g $(SAN) $(PLATFORM_INCLUDES) $< $(PLATFORM_OBJ_SAN) $(CAN_GEN_OBJ_SAN) $(CORE_OBJ_SAN) -lcmocka -lm -o $@
 

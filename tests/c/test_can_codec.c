@@ -3,7 +3,7 @@
  * hand from the wire format (never produced by the encoder under test):
  * decoding, encoding, every malformed case, the tolerated oddities.
  */
-#include "test_support.h"
+#include "test_can_support.h"
 
 #include <string.h>
 
@@ -52,16 +52,6 @@ static rins_can_frame_t fd_0x1abcdef(void)
         f.data[i] = i;
     }
     return f;
-}
-
-static void assert_frame_equal(const rins_can_frame_t *actual, const rins_can_frame_t *expected)
-{
-    assert_int_equal(actual->id, expected->id);
-    assert_int_equal(actual->extended, expected->extended);
-    assert_int_equal(actual->fd, expected->fd);
-    assert_int_equal(actual->brs, expected->brs);
-    assert_int_equal(actual->len, expected->len);
-    assert_memory_equal(actual->data, expected->data, expected->len);
 }
 
 /* Parses a one-frame datagram and returns reader_next's result. */

@@ -6,7 +6,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 
-#include "test_support.h"
+#include "test_can_support.h"
 
 #include <errno.h>
 #include <poll.h>
@@ -107,16 +107,6 @@ static rins_can_frame_t classic_frame(uint32_t id, uint8_t len)
     f.len = len;
     memset(f.data, (int)(id & 0xFFu), len);
     return f;
-}
-
-static void assert_frame_equal(const rins_can_frame_t *actual, const rins_can_frame_t *expected)
-{
-    assert_int_equal(actual->id, expected->id);
-    assert_int_equal(actual->extended, expected->extended);
-    assert_int_equal(actual->fd, expected->fd);
-    assert_int_equal(actual->brs, expected->brs);
-    assert_int_equal(actual->len, expected->len);
-    assert_memory_equal(actual->data, expected->data, expected->len);
 }
 
 static void receive_expect(rins_can_link_t *link, const rins_can_frame_t *expected)

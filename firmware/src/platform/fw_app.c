@@ -137,6 +137,19 @@ static uint32_t period_steps(double step_s, double hz)
     return (n < 1.0) ? 1u : (uint32_t)n;
 }
 
+/* The telemetry periods in steps, derived from the rates in app->config. */
+static void refresh_periods(fw_app_t *app)
+{
+    const double step = app->config.nav.step_s;
+    const fw_telemetry_config_t *t = &app->config.telemetry;
+    app->every_attitude = period_steps(step, t->attitude_hz);
+    app->every_position = period_steps(step, t->position_hz);
+    app->every_imu = period_steps(step, t->imu_hz);
+    app->every_turntable = period_steps(step, t->turntable_hz);
+    app->every_status = period_steps(step, t->status_hz);
+    app->every_can_status = period_steps(step, 1.0 / app->config.link.status_period_s);
+}
+
 static void describe(int code, const char *what, int index, char *error, size_t size)
 {
     if (index >= 0) {
@@ -197,12 +210,7 @@ int fw_app_init(fw_app_t *app, const fw_config_t *config, char *error, size_t er
     app->origin.latitude_rad = config->nav.latitude_rad;
     app->origin.longitude_rad = config->nav.longitude_rad;
     app->origin.height_m = config->nav.height_m;
-    app->every_attitude = period_steps(config->nav.step_s, config->telemetry.attitude_hz);
-    app->every_position = period_steps(config->nav.step_s, config->telemetry.position_hz);
-    app->every_imu = period_steps(config->nav.step_s, config->telemetry.imu_hz);
-    app->every_turntable = period_steps(config->nav.step_s, config->telemetry.turntable_hz);
-    app->every_status = period_steps(config->nav.step_s, config->telemetry.status_hz);
-    app->every_can_status = period_steps(config->nav.step_s, 1.0 / config->link.status_period_s);
+    refresh_periods(app);
 
     prepare_hello(app);
     return 0;
@@ -546,6 +554,23 @@ static const char *const param_names[P_COUNT] = {
     "TEL_POS_HZ", "TEL_IMU_HZ", "TEL_TT_HZ", "TEL_SYS_HZ",
 };
 
+/* The telemetry rate a TEL_* parameter stands for. */
+static double *telemetry_rate(fw_telemetry_config_t *t, param_id_t id)
+{
+    switch (id) {
+    case P_TEL_ATT_HZ:
+        return &t->attitude_hz;
+    case P_TEL_POS_HZ:
+        return &t->position_hz;
+    case P_TEL_IMU_HZ:
+        return &t->imu_hz;
+    case P_TEL_TT_HZ:
+        return &t->turntable_hz;
+    default:
+        return &t->status_hz;
+    }
+}
+
 uint16_t fw_app_param_count(void)
 {
     return (uint16_t)P_COUNT;
@@ -583,20 +608,15 @@ int fw_app_param_get(const fw_app_t *app, uint16_t index, char name[FW_PARAM_NAM
         *value = (float)c->rotation.dwell_s;
         break;
     case P_TEL_ATT_HZ:
-        *value = (float)c->telemetry.attitude_hz;
-        break;
     case P_TEL_POS_HZ:
-        *value = (float)c->telemetry.position_hz;
-        break;
     case P_TEL_IMU_HZ:
-        *value = (float)c->telemetry.imu_hz;
-        break;
     case P_TEL_TT_HZ:
-        *value = (float)c->telemetry.turntable_hz;
-        break;
     case P_TEL_SYS_HZ:
-        *value = (float)c->telemetry.status_hz;
+    {
+        fw_telemetry_config_t rates = c->telemetry;
+        *value = (float)*telemetry_rate(&rates, (param_id_t)index);
         break;
+    }
     default:
         return -1;
     }
@@ -657,33 +677,12 @@ int fw_app_param_set(fw_app_t *app, uint16_t index, float value)
         if (v < 0.0 || v > max_hz) {
             return -1;
         }
-        break;
+        *telemetry_rate(&c->telemetry, (param_id_t)index) = v;
+        refresh_periods(app);
+        return 0;
     default:
         return -1;
     }
-    switch ((param_id_t)index) {
-    case P_TEL_ATT_HZ:
-        c->telemetry.attitude_hz = v;
-        app->every_attitude = period_steps(c->nav.step_s, v);
-        break;
-    case P_TEL_POS_HZ:
-        c->telemetry.position_hz = v;
-        app->every_position = period_steps(c->nav.step_s, v);
-        break;
-    case P_TEL_IMU_HZ:
-        c->telemetry.imu_hz = v;
-        app->every_imu = period_steps(c->nav.step_s, v);
-        break;
-    case P_TEL_TT_HZ:
-        c->telemetry.turntable_hz = v;
-        app->every_turntable = period_steps(c->nav.step_s, v);
-        break;
-    default:
-        c->telemetry.status_hz = v;
-        app->every_status = period_steps(c->nav.step_s, v);
-        break;
-    }
-    return 0;
 }
 
 uint8_t fw_app_command(fw_app_t *app, uint16_t command, float param1, fw_outbox_t *out)
