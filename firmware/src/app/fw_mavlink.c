@@ -66,6 +66,11 @@ void fw_mavlink_reply(fw_mavlink_t *mav, const mavlink_message_t *msg)
     }
 }
 
+void fw_mavlink_stream_message(fw_mavlink_t *mav, const mavlink_message_t *msg)
+{
+    fw_mavlink_emit(mav, msg);
+}
+
 /* A fixed-size MAVLink char field: zero-filled, not necessarily terminated. */
 static void fill_field(char *field, size_t size, const char *text, size_t n)
 {
@@ -157,6 +162,7 @@ void fw_mavlink_pack_telemetry(fw_mavlink_t *mav, const fw_app_t *app, const fw_
     }
     if ((item->kinds & FW_TEL_STATUS) != 0u) {
         fw_mavlink_pack_status(mav, app, item->faults);
+        fw_mavlink_pack_link_status(mav, app, t->time_boot_ms);
     }
 }
 
@@ -184,6 +190,9 @@ static uint32_t health_of(uint16_t faults)
     if ((faults & (FW_FAULT_IMU_GAP | FW_FAULT_IMU_DUPLICATE | FW_FAULT_IMU_OUT_OF_ORDER | FW_FAULT_IMU_TIMEOUT |
                    FW_FAULT_UNKNOWN_FRAME | FW_FAULT_MALFORMED_FRAME | FW_FAULT_RESYNC)) != 0u) {
         health &= ~(uint32_t)SENSORS_LINK;
+    }
+    if ((faults & FW_FAULT_NAV_INVALID) != 0u) {
+        health &= ~(uint32_t)SENSORS_NAV;
     }
     return health;
 }
@@ -226,19 +235,23 @@ void fw_mavlink_pack_status(fw_mavlink_t *mav, const fw_app_t *app, uint16_t fau
     const fw_counters_t *c = &app->counters;
     const uint32_t health = health_of(faults);
     const uint32_t received = c->imu_received + c->imu_missing;
+    fw_link_stats_t link_stats;
     (void)mavlink_msg_heartbeat_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg, FW_MAVLINK_TYPE,
                                             FW_MAVLINK_AUTOPILOT, 0u, 0u, fw_mavlink_system_status(app, faults));
     fw_mavlink_emit(mav, &msg);
+    fw_app_link_stats(app, &link_stats);
     (void)mavlink_msg_sys_status_pack_status(
         mav->system_id, mav->component_id, &mav->tx_status, &msg, SENSORS_PRESENT, SENSORS_PRESENT, health, 0u,
         UINT16_MAX, -1, -1,
         /* drop_rate_comm in centi-percent of samples */
         clip16(received == 0u ? 0u : (uint32_t)((10000.0 * (double)c->imu_missing) / (double)received)),
-        clip16(c->malformed_frames + c->unknown_frames), clip16(c->imu_missing), clip16(c->imu_duplicate + c->imu_out_of_order),
+        /* errors_comm: bad frames, and bad or foreign datagrams below them */
+        clip16(c->malformed_frames + c->unknown_frames + link_stats.rx_malformed + link_stats.rx_foreign),
+        clip16(c->imu_missing), clip16(c->imu_duplicate + c->imu_out_of_order),
         clip16(c->encoder_stale + c->encoder_jump + c->encoder_faults), clip16(c->imu_timeouts), 0u, 0u, 0u);
     fw_mavlink_emit(mav, &msg);
     if (mav->signing_on) {
-        const uint32_t time_boot_ms = (uint32_t)((double)c->steps * app->config.nav.step_s * 1000.0 + 0.5);
+        const uint32_t time_boot_ms = rins_telemetry_time_boot_ms((double)c->steps * app->config.nav.step_s);
         pack_named_int(mav, time_boot_ms, "sig_unsign", mav->rejected_unsigned);
         pack_named_int(mav, time_boot_ms, "sig_badsig", mav->rejected_bad_signature);
     }
