@@ -419,7 +419,7 @@ static void test_the_firmware_flags_and_recovers_from_an_invalid_state(void **st
     assert_int_equal(app->counters.steps, 150u);
     {
         rins_solution_t sol;
-        rins_nav_get_solution(&app->nav, &sol);
+        rins_ins_get_solution(&app->ins, &sol);
         assert_true(solution_finite(&sol));
         assert_near(sol.latitude_rad, cfg.nav.latitude_rad, 1e-9); /* re-initialised there */
     }

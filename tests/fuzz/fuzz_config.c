@@ -53,9 +53,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         memset(&sample, 0, sizeof sample);
         sample.encoder_angle_rad = (double)NAN;
         for (k = 0; k < 3; ++k) {
-            (void)rins_nav_step(&app_storage.nav, &sample);
+            (void)rins_ins_step(&app_storage.ins, &sample);
         }
-        rins_nav_get_solution(&app_storage.nav, &sol);
+        rins_ins_get_solution(&app_storage.ins, &sol);
         FUZZ_CONTRACT(isfinite(sol.latitude_rad) && isfinite(sol.velocity_enu_mps[0]) && isfinite(sol.q_b_n[0]));
         fw_app_hello(&app_storage, &out);
         FUZZ_CONTRACT(out.n_frames == 2u);

@@ -176,7 +176,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         drain(app, out);
         {
             rins_solution_t sol;
-            rins_nav_get_solution(&app->nav, &sol);
+            rins_ins_get_solution(&app->ins, &sol);
             FUZZ_CONTRACT(isfinite(sol.latitude_rad) && isfinite(sol.longitude_rad) && isfinite(sol.height_m) &&
                           isfinite(sol.velocity_enu_mps[0]) && isfinite(sol.velocity_enu_mps[1]) &&
                           isfinite(sol.q_b_n[0]) && isfinite(sol.q_b_n[3]));

@@ -17,14 +17,13 @@ import time
 from pathlib import Path
 
 import pytest
+from fw_parameters import PARAMETER_COUNT, PARAMETERS as PARAMS
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
 REPO = Path(__file__).resolve().parents[2]
 FW = REPO / "build" / "rins-fw"
 BIN = Path(sys.executable).parent
-PARAMS = {"ROT_SCHEME", "ROT_RATE_DPS", "ROT_TURNS", "ROT_DWELL_S", "TEL_ATT_HZ", "TEL_POS_HZ", "TEL_IMU_HZ",
-          "TEL_TT_HZ", "TEL_SYS_HZ"}
 MAV_CMD_USER_1 = 31010
 
 
@@ -119,7 +118,7 @@ def test_mavproxy_with_default_options_fetches_sets_and_commands(tmp_path, gcs_p
         at = console.wait_for("online system 1")
         assert "Detected vehicle 1:1" in console.out
         console.type("param fetch")
-        at = console.wait_for("Received 9 parameters", start=at)
+        at = console.wait_for(f"Received {PARAMETER_COUNT} parameters", start=at)
         console.type("param show *")
         at = console.wait_for("TEL_TT_HZ", start=at)
         shown = console.out[at - 200:]
@@ -151,11 +150,11 @@ def test_mavproxy_signing_key_with_the_firmware_passphrase_file(tmp_path, gcs_po
         at = console.wait_for("online system 1")
         console.type("param fetch")
         time.sleep(3.0)
-        assert "Received 9 parameters" not in console.out  # unsigned requests: rejected
+        assert f"Received {PARAMETER_COUNT} parameters" not in console.out  # unsigned requests: rejected
         console.type("signing key rins-hil-secret")
         at = console.wait_for("Setup signing key", start=at)
         console.type("param fetch")
-        at = console.wait_for("Received 9 parameters", start=at)
+        at = console.wait_for(f"Received {PARAMETER_COUNT} parameters", start=at)
         console.type("long USER_1 0")
         console.wait_for("Got COMMAND_ACK: USER_1: ACCEPTED", start=at)
     finally:
@@ -236,7 +235,7 @@ def test_param_request_list_is_answered_once(gcs_port):
             m = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.2)
             if m is not None:
                 indexes.append(m.param_index)
-        assert sorted(indexes) == list(range(9))
+        assert sorted(indexes) == list(range(PARAMETER_COUNT))
     finally:
         conn.close()
         fw.stop()
@@ -410,7 +409,7 @@ def test_hil_routes_a_ground_station_to_the_firmware_during_the_run(tmp_path, gc
         conn.mav.param_request_list_send(conn.target_system, conn.target_component)
         names = set()
         deadline = time.monotonic() + 5
-        while len(names) < 9 and time.monotonic() < deadline:
+        while len(names) < PARAMETER_COUNT and time.monotonic() < deadline:
             m = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.2)
             if m is not None:
                 names.add(m.param_id)

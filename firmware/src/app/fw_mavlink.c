@@ -9,6 +9,20 @@
 
 #include "fw_mavlink_internal.h"
 
+/* The app's copies of MAVLink constants (it does not include the generated
+ * headers) must be MAVLink's: a mismatch is a compile error (negative size). */
+typedef char fw_state_values_are_mavlinks[(FW_STATE_BOOT == MAV_STATE_BOOT && FW_STATE_CALIBRATING == MAV_STATE_CALIBRATING &&
+                                           FW_STATE_STANDBY == MAV_STATE_STANDBY &&
+                                           FW_STATE_ACTIVE == MAV_STATE_ACTIVE &&
+                                           FW_STATE_CRITICAL == MAV_STATE_CRITICAL) ? 1 : -1];
+typedef char fw_estimator_flags_are_mavlinks[(FW_ESTIMATOR_ATTITUDE == ESTIMATOR_ATTITUDE &&
+                                              FW_ESTIMATOR_VELOCITY_HORIZ == ESTIMATOR_VELOCITY_HORIZ &&
+                                              FW_ESTIMATOR_VELOCITY_VERT == ESTIMATOR_VELOCITY_VERT &&
+                                              FW_ESTIMATOR_POS_HORIZ_REL == ESTIMATOR_POS_HORIZ_REL &&
+                                              FW_ESTIMATOR_POS_HORIZ_ABS == ESTIMATOR_POS_HORIZ_ABS &&
+                                              FW_ESTIMATOR_POS_VERT_ABS == ESTIMATOR_POS_VERT_ABS &&
+                                              FW_ESTIMATOR_CONST_POS_MODE == ESTIMATOR_CONST_POS_MODE) ? 1 : -1];
+
 int fw_mavlink_init(fw_mavlink_t *mav, uint8_t system_id, uint8_t component_id, uint8_t *stream, size_t capacity,
                     const fw_mavlink_port_t *port)
 {
@@ -164,6 +178,44 @@ void fw_mavlink_pack_telemetry(fw_mavlink_t *mav, const fw_app_t *app, const fw_
         fw_mavlink_pack_status(mav, app, item->faults);
         fw_mavlink_pack_link_status(mav, app, t->time_boot_ms);
     }
+    if ((item->kinds & FW_TEL_ALIGNMENT) != 0u) {
+        fw_mavlink_pack_alignment(mav, t->time_boot_ms, &item->alignment);
+    }
+}
+
+static void named_value(fw_mavlink_t *mav, uint32_t time_boot_ms, const char *text, float value)
+{
+    mavlink_message_t msg;
+    char name[MAVLINK_MSG_NAMED_VALUE_FLOAT_FIELD_NAME_LEN];
+    fill_field(name, sizeof name, text, strlen(text));
+    (void)mavlink_msg_named_value_float_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg,
+                                                    time_boot_ms, name, value);
+    fw_mavlink_emit(mav, &msg);
+}
+
+void fw_mavlink_pack_alignment(fw_mavlink_t *mav, uint32_t time_boot_ms, const fw_alignment_telemetry_t *a)
+{
+    mavlink_message_t msg;
+    static const char *const gyro_names[3] = {"gbias_x", "gbias_y", "gbias_z"};
+    static const char *const accel_names[3] = {"abias_x", "abias_y", "abias_z"};
+    int i;
+    /* no magnetometer, terrain or airspeed: their ratios are 0 */
+    (void)mavlink_msg_estimator_status_pack_status(mav->system_id, mav->component_id, &mav->tx_status, &msg,
+                                                   (uint64_t)time_boot_ms * 1000u, a->estimator_flags, a->vel_ratio,
+                                                   a->pos_horiz_ratio, a->pos_vert_ratio, 0.0f, 0.0f, 0.0f,
+                                                   a->pos_horiz_accuracy_m, a->pos_vert_accuracy_m);
+    fw_mavlink_emit(mav, &msg);
+    if (!a->self_align) {
+        return;
+    }
+    named_value(mav, time_boot_ms, "hdg_sig", a->heading_sigma_deg);
+    named_value(mav, time_boot_ms, "tilt_sig", a->tilt_sigma_deg);
+    for (i = 0; i < 3; ++i) {
+        named_value(mav, time_boot_ms, gyro_names[i], a->gyro_bias_deg_h[i]);
+    }
+    for (i = 0; i < 3; ++i) {
+        named_value(mav, time_boot_ms, accel_names[i], a->accel_bias_mgal[i]);
+    }
 }
 
 /* ------------------------------------------------------------------ status */
@@ -197,20 +249,11 @@ static uint32_t health_of(uint16_t faults)
     return health;
 }
 
-/* One line per state, the first that holds wins (a new state of the
- * firmware is one more line here, in its place). */
+/* The state itself is the app's (fw_app_system_status); here only what
+ * "healthy" means in SYS_STATUS terms. */
 uint8_t fw_mavlink_system_status(const fw_app_t *app, uint16_t faults)
 {
-    if (health_of(faults) != SENSORS_HEALTHY) {
-        return MAV_STATE_CRITICAL; /* a fault active or since the last status */
-    }
-    if (app->counters.frames_sent == 0u) {
-        return MAV_STATE_BOOT; /* not yet announced on CAN (no TT_COMMAND(0) sent) */
-    }
-    if (!app->started || app->ended) {
-        return MAV_STATE_STANDBY; /* announced, no samples yet; or the run has ended */
-    }
-    return MAV_STATE_ACTIVE; /* navigating on the samples */
+    return fw_app_system_status(app, health_of(faults) == SENSORS_HEALTHY);
 }
 
 static uint16_t clip16(uint32_t v)

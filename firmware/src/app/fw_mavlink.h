@@ -13,7 +13,8 @@
  * system_status follows the firmware (fw_mavlink_system_status); SYS_STATUS,
  * ATTITUDE, ATTITUDE_QUATERNION, GLOBAL_POSITION_INT, LOCAL_POSITION_NED,
  * HIGHRES_IMU (vehicle body FRD), NAMED_VALUE_FLOAT tt_angle / tt_rate (deg,
- * deg/s), STATUSTEXT (a text longer than 50 characters in chunks: MAVLink 2
+ * deg/s), ESTIMATOR_STATUS and, while self-aligning, the alignment's
+ * NAMED_VALUE_FLOATs (fw_mavlink_pack_alignment), STATUSTEXT (a text longer than 50 characters in chunks: MAVLink 2
  * id / chunk_seq).  It answers, when addressed to it (or to system /
  * component 0): PARAM_REQUEST_LIST, PARAM_REQUEST_READ, PARAM_SET
  * (PARAM_VALUE), COMMAND_LONG and COMMAND_INT (COMMAND_ACK),
@@ -152,8 +153,13 @@ uint8_t fw_mavlink_system_status(const fw_app_t *app, uint16_t faults);
 /** Packs the messages of one telemetry item (see FW_TEL_*) into the stream. */
 void fw_mavlink_pack_telemetry(fw_mavlink_t *mav, const fw_app_t *app, const fw_telemetry_item_t *item);
 
-/** Packs HEARTBEAT and SYS_STATUS, health from `faults` (FW_FAULT_* bits),
- *  and with a key the rejection counts. */
+/** Packs ESTIMATOR_STATUS (flags, innovation test ratios, accuracies) and,
+ *  when self-aligning, NAMED_VALUE_FLOAT hdg_sig and tilt_sig (deg), gbias_x..z
+ *  (deg/h) and abias_x..z (mGal), the biases estimated in the IMU frame s. */
+void fw_mavlink_pack_alignment(fw_mavlink_t *mav, uint32_t time_boot_ms, const fw_alignment_telemetry_t *alignment);
+
+/** Packs HEARTBEAT (system_status: fw_mavlink_system_status) and SYS_STATUS,
+ *  health from `faults` (FW_FAULT_* bits), and with a key the rejection counts. */
 void fw_mavlink_pack_status(fw_mavlink_t *mav, const fw_app_t *app, uint16_t faults);
 
 /** Packs a STATUSTEXT line (severity MAV_SEVERITY_*): one message up to 50

@@ -31,7 +31,7 @@ from .config import firmware_config_text
 from .errors import HilError
 from .frames import ID, RUN_END, RUN_START, block_frames, jumped_encoder_frame
 from .injections import Injection, InjectionPlan, check_injections, spec_of
-from .outputs import nav_errors_from_telemetry, write_outputs
+from .outputs import alignment_from_telemetry, nav_errors_from_telemetry, write_outputs
 from .schedule import CommandSchedule
 
 REPO = Path(__file__).resolve().parents[3]
@@ -80,6 +80,7 @@ class HilResult:
     commands: list
     files: dict
     mavlink: dict = field(default_factory=dict)  # addresses, forwarding, signing counts
+    alignment: dict = field(default_factory=dict)  # self-aligned runs: outputs.alignment_from_telemetry
 
     def summary(self) -> dict:
         return self.__dict__.copy()
@@ -104,6 +105,8 @@ class HilRun:
         self.plan = InjectionPlan(o.injections)
         self.schedule = CommandSchedule(scenario, self.latency)
         self.sim = Simulation(scenario, chunk_steps=o.block, turntable_source=self.schedule)
+        # before anything starts: a field the firmware's file cannot carry is refused here (ValueError)
+        self.config_text = firmware_config_text(scenario, self.sim.initial_encoder_rad, o.imu_timeout_s)
         self.codec = dbc.codec()
         self.host = {"frames_sent": 0, "frames_received": 0, "acks": 0, "duplicate_acks": 0, "out_of_order_acks": 0,
                      "tt_commands": 0, "unknown_frames": 0, "malformed_frames": 0, "status_frames": 0,
@@ -160,7 +163,7 @@ class HilRun:
         self.firmware = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
     def _write_config(self) -> Path:
-        text = firmware_config_text(self.s, self.sim.initial_encoder_rad, self.o.imu_timeout_s)
+        text = self.config_text
         if self.o.out is not None:
             path = self.o.out / "rins-fw.conf"
             path.write_text(text)
@@ -265,6 +268,7 @@ class HilRun:
             files=self._files(stream),
             mavlink=self._mavlink_summary(stream),
         )
+        result.alignment = alignment_from_telemetry(s, stream)
         result.stream = stream  # for tests: the parsed MAVLink messages
         return result
 
