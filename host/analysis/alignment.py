@@ -185,3 +185,26 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def alignment_record(result):
+    """A self-aligned run: its alignment summary (trade units, for the
+    table), and the result cut to the free navigation from NAV on."""
+    from ..sim.units import ARCMIN, ARCSEC
+
+    a = summarise_alignment(result)
+    record = {
+        "time_to_nav_s": a.time_to_nav_s,
+        "heading_error_arcsec": a.heading_error_rad / ARCSEC,
+        "heading_sigma_arcsec": a.heading_sigma_rad / ARCSEC,
+        "vehicle_heading_error_arcmin": a.vehicle_heading_error_rad / ARCMIN,
+        "tilt_error_arcsec": [x / ARCSEC for x in a.tilt_error_rad],
+        "tilt_sigma_arcsec": a.tilt_sigma_rad / ARCSEC,
+    }
+    keep = result.time_s >= a.time_to_nav_s  # NaN (never in NAV): nothing kept
+    cut = replace(result, time_s=result.time_s[keep], position_error_enu_m=result.position_error_enu_m[keep],
+                  velocity_error_enu_mps=result.velocity_error_enu_mps[keep],
+                  attitude_error_n_rad=result.attitude_error_n_rad[keep],
+                  imu_attitude_error_n_rad=result.imu_attitude_error_n_rad[keep], solutions=result.solutions[keep],
+                  statuses=result.statuses[keep] if result.statuses is not None else None)
+    return record, cut
