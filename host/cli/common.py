@@ -164,10 +164,69 @@ def _make_writable_folder(option: str, folder: Path) -> None:
                        "choose a folder you can write to") from None
 
 
+# The locks this process holds on its output folders: open files whose flock
+# the kernel releases when the process ends, however it ends (SIGKILL too).
+_FOLDER_LOCKS: dict[Path, object] = {}
+LOCK_NAME = ".rins.lock"
+
+
+def lock_output_folder(option: str, folder: Path) -> None:
+    """One run at a time per output folder: an exclusive flock on
+    FOLDER/.rins.lock (holding the pid, for the message), kept until this
+    process exits, when the file is removed (a SIGKILLed run leaves it behind
+    unlocked: harmless).  A second run on the folder is refused at once,
+    before it writes anything, instead of interleaving its files with the
+    first's.  A lock taken on a file another run removed meanwhile is taken
+    again on the new one (the inode check)."""
+    import atexit
+    import fcntl
+
+    folder = folder.resolve()
+    if folder in _FOLDER_LOCKS:
+        return
+    path = folder / LOCK_NAME
+    while True:
+        handle = open(path, "a+")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.seek(0)
+            holder = handle.read().strip() or "?"
+            handle.close()
+            raise CliError(f"{option} {folder}: in use by another rins run (pid {holder})",
+                           "wait for it to finish, or choose another folder") from None
+        try:
+            same = os.stat(path).st_ino == os.fstat(handle.fileno()).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        handle.close()
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"{os.getpid()}\n")
+    handle.flush()
+    _FOLDER_LOCKS[folder] = handle
+    if len(_FOLDER_LOCKS) == 1:
+        atexit.register(release_output_folders)
+
+
+def release_output_folders() -> None:
+    """Removes this process's lock files, then lets the locks go."""
+    for folder, handle in list(_FOLDER_LOCKS.items()):
+        try:
+            os.unlink(folder / LOCK_NAME)
+        except OSError:
+            pass
+        handle.close()
+        del _FOLDER_LOCKS[folder]
+
+
 def prepare_outputs(folders: dict[str, Path | None] | None = None, files: dict[str, Path | None] | None = None) -> None:
     """Output folders and files ({option: path}; None: not asked for), checked
     all first and then created (folders, and the folders of the files) and
-    tried for writing -- before any computation, so a bad path costs nothing."""
+    tried for writing -- before any computation, so a bad path costs nothing.
+    Each output folder is locked for this run (lock_output_folder)."""
     folders = {o: p for o, p in (folders or {}).items() if p is not None}
     files = {o: p for o, p in (files or {}).items() if p is not None}
     for option, path in files.items():
@@ -180,6 +239,8 @@ def prepare_outputs(folders: dict[str, Path | None] | None = None, files: dict[s
         _nothing_in_the_way(option, folder)
     for option, folder in wanted:
         _make_writable_folder(option, folder)
+    for option, folder in folders.items():
+        lock_output_folder(option, folder)
 
 
 # ---------------------------------------------------------------- progress
@@ -220,6 +281,7 @@ def run_guarded(build_parser: Callable[[], Parser], argv: list[str] | None) -> i
             args = parser.parse_args(argv)
             return args.run(args)
         finally:
+            release_output_folders()  # the run is over, however it ended
             sys.stdout.flush()  # inside the try: a closed pipe shows up here, not at exit
     except UsageError as exc:
         exc.how_to_fix = exc.how_to_fix or f"see {prog} --help"

@@ -259,3 +259,24 @@ def test_a_port_in_use_is_one_line_naming_it_and_exit_3(tmp_path):
                            f"udpin:127.0.0.1:PORT, or leave --mavlink out for an ephemeral port)\n")
     assert "Traceback" not in proc.stdout and not list((tmp_path / "out").iterdir())
 
+
+def test_an_output_folder_in_use_by_another_run_is_refused(tmp_path):
+    """Two runs on one --out would interleave their files: the second is
+    refused at once, naming the folder and the holder (here the test holds
+    the lock itself, with flock as any other process would)."""
+    import fcntl
+
+    out = tmp_path / "out"
+    out.mkdir()
+    with open(out / ".rins.lock", "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        held.write("4242\n")
+        held.flush()
+        proc = _run(["sil", str(PAPER / "scheme3.toml"), "--duration", "10 s", "--out", str(out)], cwd=tmp_path)
+        assert proc.returncode == 2, proc.stderr
+        assert proc.stderr.splitlines() == [
+            f"rins sil: --out {out.resolve()}: in use by another rins run (pid 4242) "
+            "(wait for it to finish, or choose another folder)"]
+        assert sorted(p.name for p in out.iterdir()) == [".rins.lock"]  # nothing written
+    proc = _run(["sil", str(PAPER / "scheme3.toml"), "--duration", "10 s", "--out", str(out)], cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr  # the lock released: the folder is free again
