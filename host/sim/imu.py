@@ -242,7 +242,6 @@ class SensorTriad:
         self._gm_scale = step_s / c.lsb
         self._no_draws = np.zeros((0, 3), dtype=np.float32)
         self._no_nodes = np.zeros((0, 3))
-        self._scratch = np.empty((0, 3))
         self._draws = np.empty(0, dtype=np.float32)
 
     def _gm_nodes(self, t_first: float, t_last: float) -> np.ndarray:
@@ -282,12 +281,9 @@ class SensorTriad:
             # the sample times are the steps' midpoints, t_mid = (k - 1) T + T / 2
             nodes = self._gm_nodes((first_step - 1) * step + 0.5 * step, (first_step + n - 2) * step + 0.5 * step)
         st = self.state
-        if self._scratch.shape[0] < n:
-            self._scratch = np.empty((n, 3))
         st.saturated += kernels.triad_counts(np.ascontiguousarray(x), self._e_counts, self._bias_counts,
                                              self._sigma_counts, draws, nodes, st.first_node, GM_UPDATE_S,
-                                             self._gm_scale, first_step, step, st.remainder, float(INT32_MAX), counts,
-                                             self._scratch)
+                                             self._gm_scale, first_step, step, st.remainder, float(INT32_MAX), counts)
         return counts
 
 

@@ -198,19 +198,34 @@ def gauss_markov_nodes(previous, drive, phi, out):
         out[j, 2] = p2
 
 
+@kernel(inline="always")
+def _quantise(y, r, p, int_max):
+    """One axis of one sample: (count, running sum, floor, saturated) from y,
+    the running sum r of the fractions and the previous floor p (see
+    triad_counts)."""
+    w = np.trunc(y)
+    r = math.copysign(y - w, y) + r
+    f = np.floor(r)
+    c = w + (f - p)
+    if abs(c) > int_max:
+        return min(max(c, -int_max), int_max), r, f, 1
+    return c, r, f, 0
+
+
 @kernel
 def triad_counts(x, e, bias, sigma, draws, gm_nodes, gm_first_node, gm_update_s, gm_scale, first_step, step_s,
-                 remainder, int_max, counts, scratch):
+                 remainder, int_max, counts):
     """SensorTriad.measure for increments x (n, 3): counts (n, 3) written,
     the quantisation remainder (3,) updated; returns the number of samples
-    with a saturated axis.  scratch: (>= n, 3) work space.
+    with a saturated axis.
 
     y_i = ((x0 e_i0 + x1 e_i1) + x2 e_i2) + bias_i, + draw_i sigma_i (when
     draws has rows), + b_GM,i(t_mid) gm_scale (when gm_nodes has rows); then
     the integer part and the fraction (modf, whose zero fraction has the sign
     of y), the fractions summed in order from the remainder (the first
     sample: fraction + remainder), counts = whole + the change of
-    floor(running sum) (the first sample: whole + floor).
+    floor(running sum) (the first sample: whole + floor), clipped to
+    +-int_max.
 
     b_GM is np.interp(t_mid, node times, nodes) between nodes every
     gm_update_s seconds from node gm_first_node: on [t_j, t_j+1),
@@ -218,9 +233,13 @@ def triad_counts(x, e, bias, sigma, draws, gm_nodes, gm_first_node, gm_update_s,
     once per interval (the value numpy computes); b_j itself at t_j, and the
     end nodes outside (the node bookkeeping keeps every t_mid inside).
 
-    Three passes, so that the first and the last vectorise: y, whole and
-    fraction; the running sums (in order); floors, counts and saturation."""
+    One pass, the running sums carried in registers, the same operations in
+    the same order as the numpy reference (so the same bits); the sample
+    loop has no branch on what is switched on (a loop per case), which
+    halves its time."""
     n = x.shape[0]
+    if n == 0:
+        return 0
     use_noise = draws.shape[0] > 0
     n_nodes = gm_nodes.shape[0]
     use_gm = n_nodes > 0
@@ -230,8 +249,11 @@ def triad_counts(x, e, bias, sigma, draws, gm_nodes, gm_first_node, gm_update_s,
     b0, b1, b2 = bias[0], bias[1], bias[2]
     sg0, sg1, sg2 = sigma[0], sigma[1], sigma[2]
     half_step = 0.5 * step_s
-    # pass 1, in segments of one Gauss-Markov interval: [t_j, t_next) with
-    # nodes g*, slopes d* (flat: before the first node or from the last on)
+    r0, r1, r2 = remainder[0], remainder[1], remainder[2]  # running sums of the fractions
+    p0 = p1 = p2 = 0.0  # previous floors: whole + (f - 0.0) is whole + f, bit for bit, -0.0 included
+    saturated = 0
+    # in segments of one Gauss-Markov interval: [t_j, t_next) with nodes g*,
+    # slopes d* (flat: before the first node or from the last on)
     k = 0
     j = 0  # (the times increase: each interval's search starts from the last)
     while k < n:
@@ -254,61 +276,66 @@ def triad_counts(x, e, bias, sigma, draws, gm_nodes, gm_first_node, gm_update_s,
                 d1 = (gm_nodes[j + 1, 1] - g1) / (t_next - t_j)
                 d2 = (gm_nodes[j + 1, 2] - g2) / (t_next - t_j)
                 flat = False
+            # the first sample at or after t_next: a guess from the division,
+            # settled by the comparison itself (the same test, sample by sample)
             end = k + 1
+            if t_next < np.inf:
+                guess = int((t_next - half_step) / step_s) - first_step + 1
+                end = min(max(guess, k + 1), n)
+                while end > k + 1 and np.float64(first_step + end - 2) * step_s + half_step >= t_next:
+                    end -= 1
+            else:
+                end = n
             while end < n and np.float64(first_step + end - 1) * step_s + half_step < t_next:
                 end += 1
-        for m in range(k, end):
-            x0, x1, x2 = x[m, 0], x[m, 1], x[m, 2]
-            y0 = x0 * e00 + x1 * e01 + x2 * e02 + b0
-            y1 = x0 * e10 + x1 * e11 + x2 * e12 + b1
-            y2 = x0 * e20 + x1 * e21 + x2 * e22 + b2
-            if use_noise:
-                y0 += np.float64(draws[m, 0]) * sg0
-                y1 += np.float64(draws[m, 1]) * sg1
-                y2 += np.float64(draws[m, 2]) * sg2
-            if use_gm:
+        if use_gm and use_noise:
+            for m in range(k, end):
+                x0, x1, x2 = x[m, 0], x[m, 1], x[m, 2]
                 t_mid = np.float64(first_step + m - 1) * step_s + half_step
                 at_node = flat or t_mid == t_j
+                y0 = (x0 * e00 + x1 * e01 + x2 * e02 + b0) + np.float64(draws[m, 0]) * sg0
+                y1 = (x0 * e10 + x1 * e11 + x2 * e12 + b1) + np.float64(draws[m, 1]) * sg1
+                y2 = (x0 * e20 + x1 * e21 + x2 * e22 + b2) + np.float64(draws[m, 2]) * sg2
                 y0 += (g0 if at_node else d0 * (t_mid - t_j) + g0) * gm_scale
                 y1 += (g1 if at_node else d1 * (t_mid - t_j) + g1) * gm_scale
                 y2 += (g2 if at_node else d2 * (t_mid - t_j) + g2) * gm_scale
-            w0 = np.trunc(y0)
-            w1 = np.trunc(y1)
-            w2 = np.trunc(y2)
-            counts[m, 0] = w0
-            counts[m, 1] = w1
-            counts[m, 2] = w2
-            scratch[m, 0] = math.copysign(y0 - w0, y0)
-            scratch[m, 1] = math.copysign(y1 - w1, y1)
-            scratch[m, 2] = math.copysign(y2 - w2, y2)
+                counts[m, 0], r0, p0, s0 = _quantise(y0, r0, p0, int_max)
+                counts[m, 1], r1, p1, s1 = _quantise(y1, r1, p1, int_max)
+                counts[m, 2], r2, p2, s2 = _quantise(y2, r2, p2, int_max)
+                saturated += 1 if (s0 | s1 | s2) else 0
+        elif use_gm:
+            for m in range(k, end):
+                x0, x1, x2 = x[m, 0], x[m, 1], x[m, 2]
+                t_mid = np.float64(first_step + m - 1) * step_s + half_step
+                at_node = flat or t_mid == t_j
+                y0 = (x0 * e00 + x1 * e01 + x2 * e02 + b0) + (g0 if at_node else d0 * (t_mid - t_j) + g0) * gm_scale
+                y1 = (x0 * e10 + x1 * e11 + x2 * e12 + b1) + (g1 if at_node else d1 * (t_mid - t_j) + g1) * gm_scale
+                y2 = (x0 * e20 + x1 * e21 + x2 * e22 + b2) + (g2 if at_node else d2 * (t_mid - t_j) + g2) * gm_scale
+                counts[m, 0], r0, p0, s0 = _quantise(y0, r0, p0, int_max)
+                counts[m, 1], r1, p1, s1 = _quantise(y1, r1, p1, int_max)
+                counts[m, 2], r2, p2, s2 = _quantise(y2, r2, p2, int_max)
+                saturated += 1 if (s0 | s1 | s2) else 0
+        elif use_noise:
+            for m in range(k, end):
+                x0, x1, x2 = x[m, 0], x[m, 1], x[m, 2]
+                y0 = (x0 * e00 + x1 * e01 + x2 * e02 + b0) + np.float64(draws[m, 0]) * sg0
+                y1 = (x0 * e10 + x1 * e11 + x2 * e12 + b1) + np.float64(draws[m, 1]) * sg1
+                y2 = (x0 * e20 + x1 * e21 + x2 * e22 + b2) + np.float64(draws[m, 2]) * sg2
+                counts[m, 0], r0, p0, s0 = _quantise(y0, r0, p0, int_max)
+                counts[m, 1], r1, p1, s1 = _quantise(y1, r1, p1, int_max)
+                counts[m, 2], r2, p2, s2 = _quantise(y2, r2, p2, int_max)
+                saturated += 1 if (s0 | s1 | s2) else 0
+        else:
+            for m in range(k, end):
+                x0, x1, x2 = x[m, 0], x[m, 1], x[m, 2]
+                y0 = x0 * e00 + x1 * e01 + x2 * e02 + b0
+                y1 = x0 * e10 + x1 * e11 + x2 * e12 + b1
+                y2 = x0 * e20 + x1 * e21 + x2 * e22 + b2
+                counts[m, 0], r0, p0, s0 = _quantise(y0, r0, p0, int_max)
+                counts[m, 1], r1, p1, s1 = _quantise(y1, r1, p1, int_max)
+                counts[m, 2], r2, p2, s2 = _quantise(y2, r2, p2, int_max)
+                saturated += 1 if (s0 | s1 | s2) else 0
         k = end
-    if n == 0:
-        return 0
-    # pass 2: the running sums of the fractions
-    r0, r1, r2 = remainder[0], remainder[1], remainder[2]
-    for m in range(n):
-        r0 = scratch[m, 0] + r0
-        r1 = scratch[m, 1] + r1
-        r2 = scratch[m, 2] + r2
-        scratch[m, 0] = r0
-        scratch[m, 1] = r1
-        scratch[m, 2] = r2
-    # pass 3: counts = whole + (floor - previous floor), clipped to int32
-    p0 = p1 = p2 = 0.0  # whole + (f - 0.0) is whole + f, bit for bit, -0.0 included
-    saturated = 0
-    for m in range(n):
-        f0 = np.floor(scratch[m, 0])
-        f1 = np.floor(scratch[m, 1])
-        f2 = np.floor(scratch[m, 2])
-        c0 = counts[m, 0] + (f0 - p0)
-        c1 = counts[m, 1] + (f1 - p1)
-        c2 = counts[m, 2] + (f2 - p2)
-        p0, p1, p2 = f0, f1, f2
-        over = abs(c0) > int_max or abs(c1) > int_max or abs(c2) > int_max
-        saturated += 1 if over else 0
-        counts[m, 0] = min(max(c0, -int_max), int_max)
-        counts[m, 1] = min(max(c1, -int_max), int_max)
-        counts[m, 2] = min(max(c2, -int_max), int_max)
     remainder[0] = r0 - p0
     remainder[1] = r1 - p1
     remainder[2] = r2 - p2
