@@ -6,16 +6,14 @@ filter's own sigmas, the time to NAV (for a `rins sil` summary, and for the
     summary = summarise_alignment(result)
     print(format_alignment(summary))      # what `rins sil` prints for a scenario with [alignment]
 
-`python -m rins.analysis.alignment SCENARIO.toml` runs a scenario (its
-[alignment] table; one is added if it has none) and prints the summary with
-the theoretical limits of docs/alignment.md.
+`rins analyze alignment SCENARIO.toml` runs a scenario (its [alignment]
+table; one is added if it has none) and prints the summary with the
+theoretical limits of docs/alignment.md (alignment_only_scenario).
 """
 
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -163,28 +161,13 @@ def format_limits(s: sc.Scenario) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    from ..sil import run_sil
-
-    parser = argparse.ArgumentParser(prog="python -m rins.analysis.alignment", description=__doc__.splitlines()[0])
-    parser.add_argument("scenario", help="scenario file (an [alignment] table is added if it has none)")
-    args = parser.parse_args(argv)
-    try:
-        s = sc.load(args.scenario)
-    except sc.ScenarioError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+def alignment_only_scenario(s: sc.Scenario) -> sc.Scenario:
+    """The scenario self-aligned (its plan, or the default one added) and cut
+    to the alignment: coarse + fine time and one filter period."""
     if not s.self_aligned:
         s = with_self_alignment(s)
     plan = s.alignment
-    s = replace(s, duration_s=plan.coarse_time_s + plan.fine_time_s + plan.filter_period_s)  # the alignment only
-    print(format_alignment(summarise_alignment(run_sil(s))))
-    print(format_limits(s))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    return replace(s, duration_s=plan.coarse_time_s + plan.fine_time_s + plan.filter_period_s)
 
 
 def alignment_record(result):

@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
-from .common import EXIT_OK, CliError, add_command, number
+from .common import EXIT_OK, CliError, add_command, load_scenario, number
 
 FINITE = number(-float("inf"), float("inf"), "a finite number of degrees")
 MODELS = ("eq8", "physical")
@@ -38,6 +39,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     z.add_argument("--seed", type=number(0, 2**32 - 1, "an integer in [0, 2^32 - 1]", integer=True), default=1)
     z.add_argument("--bias", default="2 mGal")
     z.add_argument("--format", choices=("text", "json"), default="text")
+    g = add_command(s, "alignment", run_alignment,
+                    help="a self-aligned start-up of a scenario against the theoretical limits (docs/alignment.md)")
+    g.add_argument("scenario", type=Path, help="scenario file (the default [alignment] plan is added if it has none)")
 
 
 def bias_value(text: str) -> tuple[float, str]:
@@ -127,4 +131,16 @@ def run_optimise(args: argparse.Namespace) -> int:
         print(f"  {i}. alpha = {', '.join(f'{x:8.3f}' for x in o.alpha_deg)} deg  "
               f"beta = {', '.join(f'{x:8.3f}' for x in o.beta_deg)} deg  "
               f"N/E {r['N']:.4f}  U {r['U']:+.4f} {unit}  cond {r['cond']:.2f}")
+    return EXIT_OK
+
+
+def run_alignment(args: argparse.Namespace) -> int:
+    s = load_scenario(args.scenario)
+
+    from ..analysis.alignment import alignment_only_scenario, format_alignment, format_limits, summarise_alignment
+    from ..sil import run_sil
+
+    s = alignment_only_scenario(s)
+    print(format_alignment(summarise_alignment(run_sil(s))))
+    print(format_limits(s))
     return EXIT_OK

@@ -73,6 +73,9 @@ CASES = [
     ("oa-model", ["analyze", "oa", "--model", "exact"], USAGE, "analyze oa", "invalid choice"),
     ("optimise-cond-max", ["analyze", "optimise", "--cond-max", "-1"], USAGE, "analyze optimise", "[1, 1e6]"),
     ("optimise-top-zero", ["analyze", "optimise", "--top", "0"], USAGE, "analyze optimise", "--top"),
+    ("alignment-missing", ["analyze", "alignment", "{dir}/nowhere.toml"], USAGE, "analyze alignment",
+     "no such scenario file"),
+    ("alignment-bad-unit", ["analyze", "alignment", "{bad_unit}"], USAGE, "analyze alignment", "mGal"),
     ("analyze-what", ["analyze", "tables"], USAGE, "analyze", "invalid choice"),
     # scenario check
     ("check-missing", ["scenario", "check", "{dir}/nowhere.toml"], USAGE, "scenario check", "no such scenario file"),
