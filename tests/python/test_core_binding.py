@@ -164,7 +164,7 @@ def test_ill_conditioned_calibration_matrix_is_refused_naming_the_field():
         (lambda c: setattr(c, "startup", 3), "startup", None, "self-align"),
         (lambda c: setattr(c.alignment, "coarse_time_s", 5.0), "alignment.coarse_time_s", None, "[10, 3600] s"),
         (lambda c: setattr(c.alignment, "filter_period_s", 0.015), "alignment.filter_period_s", None, "whole number of steps"),
-        (lambda c: c.alignment.gyro.random_walk.__setitem__(2, -1.0), "alignment.gyro.random_walk", 2, "rad/sqrt(s)"),
+        (lambda c: c.alignment.gyro.random_walk.__setitem__(2, -1.0), "alignment.gyro.random_walk_rad_sqrt_s", 2, "rad/sqrt(s)"),
         (lambda c: setattr(c.alignment, "measurements", 4), "alignment.measurements", None, "zero displacement"),
     ],
 )

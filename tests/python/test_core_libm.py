@@ -14,12 +14,13 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 
 # libm functions whose last bits differ between glibc and newlib; the core has
-# its own (rins_libm.h).  sqrt, fabs, floor, ceil, fmin, fmax, copysign are
-# exactly specified by IEEE 754 / C99 and may come from libm.
+# its own (rins_libm.h).  sqrt, fabs, floor, ceil, fmin, fmax, copysign, fmod
+# and remainder are exactly specified by IEEE 754 / C99 (fmod's and
+# remainder's results are exact, never rounded) and may come from libm.
 TRANSCENDENTAL = {
     base + suffix
     for base in ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sincos", "sinh", "cosh", "tanh", "exp",
-                 "exp2", "expm1", "log", "log2", "log10", "log1p", "pow", "cbrt", "hypot", "fmod", "remainder")
+                 "exp2", "expm1", "log", "log2", "log10", "log1p", "pow", "cbrt", "hypot")
     for suffix in ("", "f", "l")
 }
 
