@@ -238,7 +238,7 @@ PLATFORM_MPS2_SRC := $(wildcard $(MPS2_DIR)/*.c)
 PLATFORM_MPS2_HDR := $(wildcard $(MPS2_DIR)/*.h)
 MCU_PLATFORM_OBJ := $(call obj_of,$(BUILD)/mcu,$(PLATFORM_MPS2_SRC))
 PLATFORM_MPS2_INCLUDES := $(APP_INCLUDES) -I$(MPS2_DIR)
-MCU_CFLAGS := $(WARNINGS) $(MCU_FLAGS) -ffp-contract=off
+MCU_CFLAGS := $(WARNINGS) $(MCU_FLAGS) -ffp-contract=off -DFW_CONFIG_EXACT_NUMBERS
 MCU_ELF := $(BUILD)/mcu/rins-fw-m7.elf
 
 $(BUILD)/mcu/platform/mps2/% $(BUILD)/obj/platform/mps2/%: LAYER_INCLUDES = $(PLATFORM_MPS2_INCLUDES)

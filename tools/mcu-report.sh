@@ -4,6 +4,9 @@
 # in DIR/core, DIR/app, DIR/gen, DIR/platform), per module, and fails if
 #   - a core or app object has .data or .bss (no mutable globals: only the
 #     board, firmware/src/platform/mps2, keeps state for its interrupts), or
+#   - the image has a heap: malloc, free, _sbrk or newlib's reentrant
+#     allocator (the configuration's numbers are read by fw_number.h, not by
+#     newlib's strtod, which allocates), or
 #   - the image pulls in newlib's stdio (printf and friends: the image has
 #     its own printf-free snprintf), or
 #   - the image pulls in one of newlib's transcendental functions (the core
@@ -41,12 +44,18 @@ echo "mcu: linked, per module (what --gc-sections kept; from the map file)"
 python3 "$(dirname "$0")/mcu_map.py" "$dir/rins-fw-m7.map"
 read -r text data bss _ < <($size "$elf" | awk 'NR==2 {print $1, $2, $3}')
 echo "mcu_image_flash_bytes=$((text + data)) (code, constants, vector table, .data's initial values)"
-echo "mcu_image_static_ram_bytes=$((data + bss)) (data=$data bss=$bss: the board's UART rings, newlib's reent, the 8 KiB heap arena and the 32 KiB stack, which holds the application's state: docs/mcu.md)"
+echo "mcu_image_static_ram_bytes=$((data + bss)) (data=$data bss=$bss: the board's UART rings, newlib's reent and the 32 KiB stack, which holds the application's state: docs/mcu.md)"
 if $nm "$elf" | grep -E ' (T|t|W) _?(printf|fprintf|fiprintf|vfprintf|_vfprintf_r|_vfiprintf_r|puts|fwrite|_svfprintf_r|iprintf|_printf_i|__sinit)$'; then
     echo "mcu: FAIL: newlib stdio is linked in" >&2
     fail=1
 else
     echo "mcu: no newlib stdio in the image (snprintf is the board's, board_format.h)"
+fi
+if $nm "$elf" | grep -E ' (T|t|W) _?(malloc|calloc|realloc|free|_sbrk|_sbrk_r|_malloc_r|_calloc_r|_realloc_r|_free_r|_Balloc)$'; then
+    echo "mcu: FAIL: the image links an allocator (no heap: docs/mcu.md)" >&2
+    fail=1
+else
+    echo "mcu: no heap in the image (no malloc, free or _sbrk; numbers read by fw_number.h)"
 fi
 transcendental='sinf?|cosf?|tanf?|asinf?|acosf?|atanf?|atan2f?|expf?|exp2f?|expm1f?|logf?|log2f?|log10f?|log1pf?|powf?|sinhf?|coshf?|tanhf?|sincosf?|sqrtf?|__ieee754_[a-z0-9_]*|__kernel_[a-z_]*'
 if $nm "$elf" | grep -E " (T|t|W) ($transcendental)$"; then

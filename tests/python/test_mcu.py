@@ -215,6 +215,47 @@ def test_a_bad_configuration_stops_the_board_naming_the_field_and_range():
                for line in lines), lines
     lines = _console_after_boot("step_s = 0.01\nrotation.schem = continuous\n")
     assert any("config:2: rotation.schem: unknown key" in line for line in lines), lines
+    # 17 significant digits: more than the board reads exactly without strtod (fw_number.h)
+    lines = _console_after_boot("step_s = 0.01\nlatitude_rad = 0.017453292519943295\n")
+    assert any("config:2: latitude_rad: a number this target cannot read exactly" in line and "0x1.921fb54442d18p+1" in line
+               for line in lines), lines
+
+
+def test_the_configuration_writes_every_double_exactly_in_a_form_the_board_reads():
+    """Python reads back each written number to the bit (float, float.fromhex), and every decimal
+    written is one of fw_number.h's exact ones (the hex floats are exact by
+    construction: float.hex)."""
+    from decimal import Decimal
+
+    from rins.link.hil.config import _fmt
+
+    rng = np.random.default_rng(5)
+    values = np.concatenate([rng.standard_normal(20000) * 10.0 ** rng.integers(-12, 8, 20000),
+                             np.round(rng.standard_normal(5000), 4), [0.0, -0.0, 1e22, 1e-22, 2.0**53, 0.01]])
+    decimals = 0
+    for x in values:
+        text = _fmt(float(x))
+        back = float.fromhex(text) if "0x" in text else float(text)
+        assert np.float64(back).view(np.uint64) == np.float64(x).view(np.uint64), text
+        if not text.lstrip("-").startswith("0x"):
+            decimals += 1
+            _, digits, exponent = Decimal(text).normalize().as_tuple()
+            assert int("".join(map(str, digits))) <= 2**53 and (digits == (0,) or -22 <= exponent <= 22), text
+    assert decimals > 5000  # the short ones stay readable
+
+
+def test_the_image_has_no_heap():
+    """No allocator in the image (the guide: no heap): the symbols newlib's
+    malloc family and its break would define, read with nm from the ELF."""
+    import subprocess
+
+    symbols = subprocess.run(["arm-none-eabi-nm", str(REPO / "build" / "mcu" / "rins-fw-m7.elf")], check=True,
+                             capture_output=True, text=True).stdout.split("\n")
+    names = {line.split()[-1] for line in symbols if len(line.split()) == 3}
+    assert "Reset_Handler" in names and "fw_number_parse" in names and "fw_config_parse_line" in names
+    allocator = {"malloc", "free", "calloc", "realloc", "_malloc_r", "_free_r", "_calloc_r", "_realloc_r", "_sbrk",
+                 "_sbrk_r", "_Balloc", "strtod", "_strtod_r"}
+    assert names & allocator == set()
 
 
 def test_cli_runs_the_board_and_writes_console_can_log_and_summary(tmp_path):

@@ -4,6 +4,8 @@
  */
 #include "fw_config.h"
 
+#include "fw_number.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -45,14 +47,34 @@ static int fail(char *error, size_t size, const char *key, const char *what)
     return -1;
 }
 
-/* Parses up to `max` comma-separated doubles; returns how many, or -1. */
+/* One number at p: strtod, or on a target built with FW_CONFIG_EXACT_NUMBERS
+ * (the board: newlib's strtod allocates, docs/mcu.md) the exact reader of
+ * fw_number.h, which returns strtod's double or refuses (FW_NUMBER_NOT_EXACT). */
+static int read_number(const char *p, const char **end, double *v)
+{
+#ifdef FW_CONFIG_EXACT_NUMBERS
+    return fw_number_parse(p, end, v);
+#else
+    char *e = NULL;
+    errno = 0;
+    *v = strtod(p, &e);
+    *end = e;
+    return (e == p || errno == ERANGE) ? FW_NUMBER_NONE : FW_NUMBER_OK;
+#endif
+}
+
+#define NOT_EXACT "a number this target cannot read exactly (it reads " FW_NUMBER_FORMS ")"
+
+/* Parses up to `max` comma-separated doubles; returns how many, or -1, or
+ * FW_NUMBER_NOT_EXACT for a number this target cannot read exactly. */
 static int parse_doubles(const char *text, double *out, int max)
 {
     int n = 0;
     const char *p = text;
     while (*p != '\0') {
-        char *end = NULL;
-        double v;
+        const char *end = NULL;
+        double v = 0.0;
+        int status;
         while (*p == ' ' || *p == '\t') {
             ++p;
         }
@@ -62,10 +84,9 @@ static int parse_doubles(const char *text, double *out, int max)
         if (n >= max) {
             return -1;
         }
-        errno = 0;
-        v = strtod(p, &end);
-        if (end == p || errno == ERANGE) {
-            return -1;
+        status = read_number(p, &end, &v);
+        if (status != FW_NUMBER_OK) {
+            return (status == FW_NUMBER_NOT_EXACT) ? FW_NUMBER_NOT_EXACT : -1;
         }
         out[n++] = v;
         p = end;
@@ -87,6 +108,9 @@ static int set_doubles(const char *key, const char *value, double *dst, int coun
     double v[9];
     int i;
     const int n = parse_doubles(value, v, 9);
+    if (n == FW_NUMBER_NOT_EXACT) {
+        return fail(error, size, key, NOT_EXACT);
+    }
     if (n == count) {
         for (i = 0; i < count; ++i) {
             dst[i] = v[i];
@@ -123,9 +147,10 @@ static int set_u32(const char *key, const char *value, uint32_t *dst, uint32_t l
 
 static int set_rate_hz(const char *key, const char *value, double *dst, char *error, size_t size)
 {
-    double v;
-    if (parse_doubles(value, &v, 1) != 1 || !(v >= 0.0 && v <= 1000.0)) {
-        return fail(error, size, key, "expected a rate in [0, 1000] Hz (0 = off)");
+    double v = 0.0;
+    const int n = parse_doubles(value, &v, 1);
+    if (n != 1 || !(v >= 0.0 && v <= 1000.0)) {
+        return fail(error, size, key, (n == FW_NUMBER_NOT_EXACT) ? NOT_EXACT : "expected a rate in [0, 1000] Hz (0 = off)");
     }
     *dst = v;
     return 0;
@@ -193,7 +218,7 @@ static int set_rotation(rins_rotation_config_t *r, const char *field, const char
         const int n = parse_doubles(value, v, RINS_ROTATION_MAX_POSITIONS);
         int i;
         if (n < 1) {
-            return fail(error, size, key, "expected 1 to 8 comma-separated angles (rad)");
+            return fail(error, size, key, (n == FW_NUMBER_NOT_EXACT) ? NOT_EXACT : "expected 1 to 8 comma-separated angles (rad)");
         }
         for (i = 0; i < n; ++i) {
             r->positions_rad[i] = v[i];

@@ -2,7 +2,10 @@
  * fw_config.h — the firmware's configuration: a text of `key = value` lines
  * (values comma-separated for vectors; `#` comments), written by `rins hil`
  * from a scenario or by hand.  Doubles are read with strtod, so a value
- * printed with 17 significant digits comes back exact.
+ * printed with 17 significant digits comes back exact; a build with
+ * FW_CONFIG_EXACT_NUMBERS (the board, whose strtod would need a heap) reads
+ * them with fw_number.h instead: the same doubles, but only in the forms it
+ * reads exactly (the ones `rins hil` writes), refusing the others by name.
  *
  * Pure: the text comes in a line at a time from the platform, which knows
  * where it is kept (the Linux target reads a file: config_file.h).  No heap,

@@ -3,18 +3,36 @@ fw_config.h reads; docs/firmware.md lists them)."""
 
 from __future__ import annotations
 
+import math
+from decimal import Decimal
+
 from ... import core
 from ...sil import nav_config
 from ...sim import scenario as sc
 
 
 def _fmt(x: float) -> str:
-    return repr(float(x))
+    """x in a form both targets read to the same double: Python's shortest
+    repr where it is a decimal the board reads exactly (at most 2^53 as an
+    integer of significant digits, exponent in [-22, 22]: fw_number.h),
+    else the exact hexadecimal float (C99 %a; glibc's strtod reads it too)."""
+    x = float(x)
+    text = repr(x)
+    if not math.isfinite(x):
+        return text
+    sign, digits, exponent = Decimal(text).as_tuple()
+    significand = int("".join(map(str, digits)))
+    while significand and significand % 10 == 0:
+        significand //= 10
+        exponent += 1
+    if significand <= 2**53 and (significand == 0 or -22 <= exponent <= 22):
+        return text
+    return x.hex()
 
 
 def firmware_config_text(scenario: sc.Scenario, initial_encoder_rad: float, imu_timeout_s: float) -> str:
     """The firmware's key = value configuration for a scenario (fw_config.h):
-    the same nav_config() the SIL run uses, every double exact (repr)."""
+    the same nav_config() the SIL run uses, every double exact (_fmt)."""
     cfg = nav_config(scenario, initial_encoder_rad)
     lines = [f"# rins-fw configuration for scenario '{scenario.name}' (written by rins hil)"]
     lines.append(f"step_s = {_fmt(cfg.step_s)}")

@@ -98,12 +98,6 @@ void board_console(const board_t *board, const char *text);
  *  painted at reset, startup.c); returns the bytes of stack used. */
 uint32_t board_stack_used(void);
 
-/** Bytes the heap arena handed out (newlib's strtod at configuration time). */
-uint32_t board_heap_used(void);
-
-/** No more heap from now on (after configuration): _sbrk fails. */
-void board_heap_lock(void);
-
 /** Reports `what` on the console and stops (interrupts masked, WFI forever). */
 void board_panic(const char *what);
 

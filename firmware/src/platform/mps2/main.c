@@ -351,8 +351,7 @@ static void report(firmware_t *fw)
                          (unsigned long)b->mavlink.rx_dropped, (unsigned long)fw->io.mavlink_chunks_dropped,
                          (unsigned long)fw->io.mavlink_bytes_dropped, (unsigned long)fw->mav.parse_errors);
     board_console(b, line);
-    (void)snprintf(line, sizeof line, "memory: stack_used=%lu heap_used=%lu",
-                         (unsigned long)board_stack_used(), (unsigned long)board_heap_used());
+    (void)snprintf(line, sizeof line, "memory: stack_used=%lu", (unsigned long)board_stack_used());
     board_console(b, line);
 }
 
@@ -426,7 +425,6 @@ int main(void)
         (void)snprintf(text, sizeof text, "configuration: %s", error);
         board_panic(text);
     }
-    board_heap_lock(); /* strtod's last allocation was in read_config */
     if (board_config.fault_test) {
         board_console(fw.board, "board.fault_test: executing an undefined instruction");
         __asm__ __volatile__("udf #0");

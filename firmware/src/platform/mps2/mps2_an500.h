@@ -11,7 +11,7 @@
  *                      as flash and keeps its last 64 KiB as the
  *                      configuration sector, written apart from the image
  *                      (QEMU: -device loader,file=CONF,addr=0x3F0000)
- *   0x20000000  4 MiB  ZBT SSRAM2/3: data, bss, heap arena, stack
+ *   0x20000000  4 MiB  ZBT SSRAM2/3: data, bss, stack
  *   0x60000000 16 MiB  PSRAM: the benchmark's sample block (board_bench.h)
  *
  * Peripherals used (CMSDK APB, PCLK = SYSCLK = 25 MHz):

@@ -3,9 +3,8 @@
  * for flash (QEMU loads the ELF there; .data is copied out of it by the
  * reset handler), minus the last 64 KiB: the configuration sector, written
  * apart from the image.  RAM is the 4 MiB data SRAM at 0x20000000: .data,
- * .bss, a small heap arena (newlib's strtod needs one at configuration
- * time; locked after it, mps2_libc.c) and the stack, which is painted at
- * reset so that its high-water mark can be reported. */
+ * .bss and the stack, which is painted at reset so that its high-water
+ * mark can be reported.  No heap (docs/mcu.md). */
 ENTRY(Reset_Handler)
 
 MEMORY
@@ -15,7 +14,6 @@ MEMORY
     RAM (rwx)   : ORIGIN = 0x20000000, LENGTH = 4M
 }
 
-HEAP_SIZE = 8K;
 STACK_SIZE = 32K;
 
 SECTIONS
@@ -26,7 +24,6 @@ SECTIONS
     _data_load = LOADADDR(.data);
     .data : ALIGN(8) { _data_start = .; *(.data*) . = ALIGN(8); _data_end = .; } > RAM AT > FLASH
     .bss (NOLOAD) : ALIGN(8) { _bss_start = .; *(.bss*) *(COMMON) . = ALIGN(8); _bss_end = .; } > RAM
-    .heap (NOLOAD) : ALIGN(8) { _heap_start = .; . += HEAP_SIZE; _heap_end = .; } > RAM
     .stack (NOLOAD) : ALIGN(8) { _stack_bottom = .; . += STACK_SIZE; _stack_top = .; } > RAM
     /DISCARD/ : { *(.ARM.attributes) }
 }
