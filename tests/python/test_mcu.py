@@ -159,7 +159,7 @@ def _boot(config_text: str):
 
 def test_a_ground_station_reads_and_sets_the_parameters_over_the_tcp_serial_socket():
     """pymavlink's mavutil on tcp:127.0.0.1:PORT, as MAVProxy --master=tcp:... connects
-    (MAVProxy itself is not in requirements.txt yet)."""
+    (MAVProxy itself: the next test)."""
     s = replace(paper(60.0), turntable=replace(paper(60.0).turntable, rate_rad_s=np.radians(4.5)))
     board, can_line = _boot(firmware_config_text(s, 0.0, 0.3))
     try:
@@ -185,6 +185,68 @@ def test_a_ground_station_reads_and_sets_the_parameters_over_the_tcp_serial_sock
         assert m is not None and m.param_value == 5.0
         gcs.close()
     finally:
+        can_line.close()
+        board.stop()
+
+
+def test_mavproxy_reads_and_sets_the_boards_parameters_on_the_tcp_serial_socket(tmp_path):
+    """MAVProxy itself (requirements.txt) with `--master=tcp:127.0.0.1:PORT`
+    on UART1, commands typed on its console: it sees the board, fetches all 9 parameters with the values the host configured,
+    and `param set` changes one on the board (read back with `param fetch`,
+    not from MAVProxy's cache)."""
+    import os
+    import subprocess
+    import sys
+    import threading
+
+    s = replace(paper(60.0), turntable=replace(paper(60.0).turntable, rate_rad_s=np.radians(4.5)))
+    # Component 1 (MAV_COMP_ID_AUTOPILOT1), named to MAVProxy as its target: this
+    # branch's HEARTBEAT (ONBOARD_CONTROLLER, AUTOPILOT_INVALID) is not one MAVProxy
+    # adopts as a vehicle by itself (main's SURFACE_BOAT/GENERIC one is).
+    board, can_line = _boot(firmware_config_text(s, 0.0, 0.3) + "mavlink.component_id = 1\n")
+    port = board.next_port()
+    env = dict(os.environ, HOME=str(tmp_path), PYTHONUNBUFFERED="1")  # no ~/.mavproxy of the user's; lines as printed
+    proxy = subprocess.Popen([str(Path(sys.executable).parent / "mavproxy.py"), f"--master=tcp:127.0.0.1:{port}",
+                              "--target-system=1", "--target-component=1"],
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                             cwd=tmp_path, env=env)
+    out: list[str] = []
+    threading.Thread(target=lambda: out.extend(proxy.stdout), daemon=True).start()
+
+    def wait_for(text: str, start: int = 0, timeout: float = 30.0) -> int:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            at = "".join(out).find(text, start)
+            if at >= 0:
+                return at + len(text)
+            time.sleep(0.05)
+        raise AssertionError(f"MAVProxy did not print {text!r}; it printed:\n{''.join(out)}")
+
+    def type_(command: str) -> None:
+        proxy.stdin.write(command + "\n")
+        proxy.stdin.flush()
+
+    try:
+        at = wait_for("Detected vehicle 1:1")
+        at = wait_for("Received 9 parameters", at)  # MAVProxy fetches them on its own once it sees a vehicle
+        type_("param status")
+        at = wait_for("Have 9/9 params", at)
+        type_("param show ROT_RATE_DPS")
+        at = wait_for("ROT_RATE_DPS", at)
+        shown = "".join(out)[at:at + 40].split()
+        assert float(shown[0]) == pytest.approx(4.5, abs=1e-5), shown  # what the host configured
+        type_("param set TEL_ATT_HZ 5")
+        time.sleep(2.0)  # MAVProxy sends a set from its idle loop and retries until the PARAM_VALUE says 5
+        type_("param fetch TEL_ATT_HZ")
+        wait_for("TEL_ATT_HZ = 5.0", at)
+        assert "Unable to find parameter" not in "".join(out)
+    finally:
+        proxy.terminate()
+        try:
+            proxy.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proxy.kill()
+            proxy.wait()
         can_line.close()
         board.stop()
 
