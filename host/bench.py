@@ -25,6 +25,8 @@
     mcu_cpu_load_100hz_400mhz  that at 100 Hz on a 400 MHz Cortex-M7 at CPI 1 (docs/mcu.md)
     hil_mcu_realtime_factor   simulated seconds per wall second of that run (QEMU's UART moves a byte per main-loop
                               pass: the limit is the emulator, not the firmware)
+    mcu_nav_over_x86_instructions_ratio  mcu_nav_instructions_per_step / core_instructions_per_step (peer: x86-64)
+    hil_mcu_over_udp_realtime_ratio  hil_mcu_realtime_factor / hil_udp_realtime_factor (peer: the Linux target)
     hil_udp_realtime_factor   simulated seconds per wall second, HIL over UDP, 100 Hz, 10 simulated minutes
     hil_vcan_realtime_factor  the same over SocketCAN vcan0 (natively, or in a VM under software emulation)
     calibrate_19pos_s         one calibration end to end: the 19-position plan simulated on the lab table,
@@ -55,9 +57,23 @@ REPO = Path(__file__).resolve().parent.parent
 SKIP = set(filter(None, os.environ.get("RINS_BENCH_SKIP", "").split(",")))
 
 
+# The figures printed so far, for ratios to a peer measured in the same run.
+FIGURES: dict[str, object] = {}
+
+
 def emit(name: str, value, note: str = "") -> None:
+    FIGURES[name] = value
     text = f"{value:.6g}" if isinstance(value, float) else str(value)
     print(f"{name}={text}" + (f"  # {note}" if note else ""), flush=True)
+
+
+def emit_ratio(name: str, numerator: str, denominator: str, note: str = "") -> None:
+    """numerator / denominator of two figures of this run, or n/a if one is missing."""
+    a, b = FIGURES.get(numerator), FIGURES.get(denominator)
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and b:
+        emit(name, float(a) / float(b), note or f"{numerator} / {denominator}, same run")
+    else:
+        emit(name, "n/a", f"needs {numerator} and {denominator} in the same run")
 
 
 def paper_scenario(duration_s: float = 86400.0, all_errors: bool = True):
@@ -135,6 +151,8 @@ def bench_mcu_core(s, initial_encoder_rad: float, gyro, accel, enc) -> None:
     emit("mcu_nav_instructions_per_step", r.instructions_per_step,
          f"QEMU mps2-an500 -icount shift=0, rins_sil_run over {r.steps} steps; last solution "
          + ("equal to SIL bit for bit" if same else "DIFFERS from SIL"))
+    emit_ratio("mcu_nav_over_x86_instructions_ratio", "mcu_nav_instructions_per_step", "core_instructions_per_step",
+               "the same 100000 steps: Cortex-M7 (arm-none-eabi-gcc -Os) over x86-64 (gcc -O2, callgrind)")
 
 
 def bench_core_instructions(config, gyro: np.ndarray, accel: np.ndarray, enc: np.ndarray) -> None:
@@ -317,6 +335,8 @@ def bench_hil_mcu() -> None:
     emit("mcu_cpu_load_100hz_400mhz", instructions * 100.0 / 400e6,
          "fraction of a 400 MHz Cortex-M7 at 100 steps/s, CPI 1 (docs/mcu.md)")
     emit("hil_mcu_realtime_factor", r.realtime_factor, f"{r.samples} samples in {r.wall_s:.1f} s, lost {r.lost}")
+    emit_ratio("hil_mcu_over_udp_realtime_ratio", "hil_mcu_realtime_factor", "hil_udp_realtime_factor",
+               "the board over SLCAN against the Linux target over UDP, same scenario length, same run")
 
 
 def bench_hil_vcan() -> None:
