@@ -12,6 +12,8 @@ file cannot carry is refused here, naming it, before the firmware starts.
 from __future__ import annotations
 
 import ctypes
+import math
+from decimal import Decimal
 
 from ... import core
 from ...sil import ins_config
@@ -39,7 +41,22 @@ class ConfigNotPassable(ValueError):
 
 
 def _fmt(x: float) -> str:
-    return repr(float(x))
+    """x in a form both targets read to the same double: Python's shortest
+    repr where it is a decimal the board reads exactly (at most 2^53 as an
+    integer of significant digits, exponent in [-22, 22]: fw_number.h),
+    else the exact hexadecimal float (C99 %a; glibc's strtod reads it too)."""
+    x = float(x)
+    text = repr(x)
+    if not math.isfinite(x):
+        return text
+    sign, digits, exponent = Decimal(text).as_tuple()
+    significand = int("".join(map(str, digits)))
+    while significand and significand % 10 == 0:
+        significand //= 10
+        exponent += 1
+    if significand <= 2**53 and (significand == 0 or -22 <= exponent <= 22):
+        return text
+    return x.hex()
 
 
 def _flat(value) -> list[float]:
@@ -80,7 +97,7 @@ def _lines(struct: ctypes.Structure, path: tuple[str, ...] = ()) -> list[str]:
 
 def firmware_config_text(scenario: sc.Scenario, initial_encoder_rad: float, imu_timeout_s: float) -> str:
     """The firmware's key = value configuration for a scenario (fw_config.h):
-    the same ins_config() the SIL run uses, every double exact (repr)."""
+    the same ins_config() the SIL run uses, every double exact (_fmt)."""
     cfg = ins_config(scenario, initial_encoder_rad)
     lines = [f"# rins-fw configuration for scenario '{scenario.name}' (written by rins hil)"]
     lines += _lines(cfg)
