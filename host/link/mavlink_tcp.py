@@ -26,7 +26,13 @@ class TcpMavlinkMonitor(MavlinkMonitor):
         self.address = f"tcp:{host}:{port}"
         self.port = port
         self.peer = (host, port)
-        self._raw: list[tuple[float, bytes, tuple]] = []
+        self._raw: list[tuple[float, bytes, tuple]] = []  # (unix time, bytes, peer): the tlog's clock
+        self._from_gcs: list[tuple[float, bytes]] = []
+        self.key = None  # no signing on the board's stream (yet)
+        self.gcs = None  # no ground-station forwarding: a GCS connects to the board's socket itself
+        self.gcs_sock = None
+        self.forwarded = {"to_gcs": 0, "from_gcs": 0, "gcs_send_errors": 0}
+        self.firmware = self.peer
         self._stop = threading.Event()
         self._encoder = mavlink2.MAVLink(None, srcSystem=source_system, srcComponent=source_component)
         self.last_sender = self.peer
@@ -43,7 +49,10 @@ class TcpMavlinkMonitor(MavlinkMonitor):
                 return
             if not data:
                 return  # the board's side closed
-            self._raw.append((time.monotonic(), data, self.peer))
+            self._raw.append((time.time(), data, self.peer))
+
+    def addresses(self) -> dict:
+        return {"monitor": self.address, "firmware": self.address}
 
     def send(self, message, to: tuple[str, int] | None = None) -> None:
         """Sends a pymavlink message down the stream (`to` is ignored: one peer)."""

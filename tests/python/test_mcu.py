@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fw_parameters import PARAMETER_COUNT, PARAMETERS
 from pymavlink import mavutil
 
 from rins import core
@@ -119,9 +120,12 @@ def test_injected_faults_are_detected_on_the_mcu_as_on_linux(fault):
     linux, board = runs["linux"], runs["mcu"]
     assert {k: board.firmware[k] for k in counters} == {k: linux.firmware[k] for k in counters}
     assert board.firmware["faults_seen"] != 0
-    # the same announcements, apart from each target's own start and stop lines
-    assert [t for t in board.statustext if not t.startswith("rins-fw")] == \
-        [t for t in linux.statustext if not t.startswith("rins-fw")]
+    # the same announcements, apart from each target's own start and stop lines (the Linux
+    # process says why it stopped: "stopped: ..."; the board does not stop)
+    def app_texts(texts):
+        return [t for t in texts if not t.startswith(("rins-fw", "stopped: "))]
+
+    assert app_texts(board.statustext) == app_texts(linux.statustext)
     assert board.nav_errors == linux.nav_errors  # the same solution, so the same errors against the truth
     health = [m.onboard_control_sensors_health != m.onboard_control_sensors_present
               for m in board.stream.of_type("SYS_STATUS")]
@@ -166,18 +170,19 @@ def test_a_ground_station_reads_and_sets_the_parameters_over_the_tcp_serial_sock
         gcs = mavutil.mavlink_connection(f"tcp:127.0.0.1:{board.next_port()}", source_system=255)
         assert board.wait_for_console("ready:", 10) is not None
         heartbeat = gcs.wait_heartbeat(timeout=10)
-        assert heartbeat is not None and heartbeat.get_srcComponent() == 200  # MAV_COMP_ID_IMU
+        assert heartbeat is not None and heartbeat.get_srcComponent() == 1  # MAV_COMP_ID_AUTOPILOT1
+        assert heartbeat.type == mavutil.mavlink.MAV_TYPE_SURFACE_BOAT and heartbeat.autopilot == mavutil.mavlink.MAV_AUTOPILOT_GENERIC
         system, component = heartbeat.get_srcSystem(), heartbeat.get_srcComponent()
         gcs.mav.param_request_list_send(system, component)
         values = {}
         deadline = time.monotonic() + 10
-        while len(values) < 9 and time.monotonic() < deadline:
+        while len(values) < PARAMETER_COUNT and time.monotonic() < deadline:
             m = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=1)
             if m is not None:
                 values[m.param_id] = m.param_value
         assert values["ROT_RATE_DPS"] == pytest.approx(4.5, abs=1e-5)  # what the host configured
         assert values["ROT_SCHEME"] == 1.0  # continuous: RINS_ROTATION_CONTINUOUS (rins_rotation.h)
-        assert values["TEL_ATT_HZ"] == 10.0 and len(values) == 9
+        assert values["TEL_ATT_HZ"] == 10.0 and set(values) == PARAMETERS
         gcs.mav.param_set_send(system, component, b"TEL_ATT_HZ", 5.0,
                                mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
         m = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=5,
@@ -191,7 +196,7 @@ def test_a_ground_station_reads_and_sets_the_parameters_over_the_tcp_serial_sock
 
 def test_mavproxy_reads_and_sets_the_boards_parameters_on_the_tcp_serial_socket(tmp_path):
     """MAVProxy itself (requirements.txt) with `--master=tcp:127.0.0.1:PORT`
-    on UART1, commands typed on its console: it sees the board, fetches all 9 parameters with the values the host configured,
+    on UART1, commands typed on its console: it sees the board, fetches all the parameters with the values the host configured,
     and `param set` changes one on the board (read back with `param fetch`,
     not from MAVProxy's cache)."""
     import os
@@ -200,14 +205,12 @@ def test_mavproxy_reads_and_sets_the_boards_parameters_on_the_tcp_serial_socket(
     import threading
 
     s = replace(paper(60.0), turntable=replace(paper(60.0).turntable, rate_rad_s=np.radians(4.5)))
-    # Component 1 (MAV_COMP_ID_AUTOPILOT1), named to MAVProxy as its target: this
-    # branch's HEARTBEAT (ONBOARD_CONTROLLER, AUTOPILOT_INVALID) is not one MAVProxy
-    # adopts as a vehicle by itself (main's SURFACE_BOAT/GENERIC one is).
-    board, can_line = _boot(firmware_config_text(s, 0.0, 0.3) + "mavlink.component_id = 1\n")
+    # MAVProxy with no option but the link: the board's HEARTBEAT (component 1,
+    # SURFACE_BOAT, GENERIC autopilot) is one it adopts as its vehicle by itself.
+    board, can_line = _boot(firmware_config_text(s, 0.0, 0.3))
     port = board.next_port()
     env = dict(os.environ, HOME=str(tmp_path), PYTHONUNBUFFERED="1")  # no ~/.mavproxy of the user's; lines as printed
-    proxy = subprocess.Popen([str(Path(sys.executable).parent / "mavproxy.py"), f"--master=tcp:127.0.0.1:{port}",
-                              "--target-system=1", "--target-component=1"],
+    proxy = subprocess.Popen([str(Path(sys.executable).parent / "mavproxy.py"), f"--master=tcp:127.0.0.1:{port}"],
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                              cwd=tmp_path, env=env)
     out: list[str] = []
@@ -228,9 +231,9 @@ def test_mavproxy_reads_and_sets_the_boards_parameters_on_the_tcp_serial_socket(
 
     try:
         at = wait_for("Detected vehicle 1:1")
-        at = wait_for("Received 9 parameters", at)  # MAVProxy fetches them on its own once it sees a vehicle
+        at = wait_for(f"Received {PARAMETER_COUNT} parameters", at)  # MAVProxy fetches them on its own once it sees a vehicle
         type_("param status")
-        at = wait_for("Have 9/9 params", at)
+        at = wait_for(f"Have {PARAMETER_COUNT}/{PARAMETER_COUNT} params", at)
         type_("param show ROT_RATE_DPS")
         at = wait_for("ROT_RATE_DPS", at)
         shown = "".join(out)[at:at + 40].split()
