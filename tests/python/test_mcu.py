@@ -114,10 +114,16 @@ def test_injected_faults_are_detected_on_the_mcu_as_on_linux(fault):
     s = paper(15.0)
     counters = ("imu_missing", "imu_duplicate", "imu_out_of_order", "imu_timeouts", "encoder_stale", "encoder_jump",
                 "unknown_frames", "malformed_frames", "steps", "imu_received", "faults_seen", "exit_code")
-    runs = {target: run_hil(s, HilOptions(can_log=False, target=target, mcu_icount=False,
+    # The IMU timeout is wall-clock time: only the late-imu case needs a short
+    # one; elsewhere a long one, so that a stall of a loaded machine is no fault.
+    late = fault.startswith("late-imu")
+    runs = {target: run_hil(s, HilOptions(can_log=False, target=target, mcu_icount=False, imu_timeout_s=0.3 if late else 5.0,
                                           injections=[parse_injection(fault)]))
             for target in ("linux", "mcu")}
     linux, board = runs["linux"], runs["mcu"]
+    if late:  # how many timeouts one late sample makes depends on wall-clock timing: at least one on each
+        counters = tuple(k for k in counters if k != "imu_timeouts")
+        assert board.firmware["imu_timeouts"] >= 1 and linux.firmware["imu_timeouts"] >= 1
     assert {k: board.firmware[k] for k in counters} == {k: linux.firmware[k] for k in counters}
     assert board.firmware["faults_seen"] != 0
     # the same announcements, apart from each target's own start and stop lines (the Linux
