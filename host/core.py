@@ -10,8 +10,10 @@ core's field name and allowed range (rins_status_field / rins_status_range).
 from __future__ import annotations
 
 import ctypes
+import fcntl
 import functools
 import os
+import shutil
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -223,14 +225,74 @@ def library_path() -> Path:
     return Path(override) if override else REPO_ROOT / "build" / "librins.so"
 
 
+class LibraryUnavailable(OSError):
+    """The navigation core library is missing or older than the core's
+    sources, and cannot be (re)built here; the message is one line saying
+    what to do.  (An OSError: the command line reports it as an environment
+    problem, exit 3.)"""
+
+
+def core_sources(root: Path = REPO_ROOT) -> list[Path]:
+    """The files librins.so is built from (the Makefile's CORE_SRC and CORE_HDR)."""
+    return sorted([*root.glob("firmware/src/core/*.c"), *root.glob("firmware/src/core/*.h"),
+                   *root.glob("firmware/include/rins/*.h")])
+
+
+def stale_because(library: Path, root: Path = REPO_ROOT) -> str | None:
+    """Why `library` does not reflect the core's sources under `root` (missing,
+    or older than the newest source), or None when it is up to date."""
+    if not library.exists():
+        return f"{library} is missing"
+    built = library.stat().st_mtime_ns
+    newer = [src for src in core_sources(root) if src.stat().st_mtime_ns > built]
+    if newer:
+        names = ", ".join(str(p.relative_to(root)) for p in newer[:2]) + (" ..." if len(newer) > 2 else "")
+        return f"{library} is older than {names}"
+    return None
+
+
+def ensure_library(path: Path | None = None, root: Path = REPO_ROOT) -> Path:
+    """The library, rebuilt first when it is missing or stale: `make lib` when
+    this is a checkout with a Makefile and make is on the PATH (under a lock,
+    so that several processes do not build it at once), else
+    LibraryUnavailable.  $RINS_LIB names a library used as it is."""
+    path = library_path() if path is None else path
+    if "RINS_LIB" in os.environ and path == library_path():
+        if not path.exists():
+            raise LibraryUnavailable(f"RINS_LIB={path}: no such file")
+        return path
+    reason = stale_because(path, root)
+    if reason is None:
+        return path
+    make = shutil.which("make")
+    if not (root / "Makefile").exists() or make is None:
+        raise LibraryUnavailable(f"{reason} and cannot be rebuilt here (no {'Makefile' if make else 'make'}): "
+                                 "run 'make lib'")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.parent / ".librins.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if stale_because(path, root) is not None:  # another process may have built it meanwhile
+            done = subprocess.run([make, "-s", "-C", str(root), "lib"], capture_output=True, text=True)
+            if done.returncode != 0:
+                first = next((line for line in done.stderr.splitlines() if "error" in line),
+                             done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "make failed")
+                raise LibraryUnavailable(f"{reason}; 'make lib' failed: {first.strip()}")
+    reason = stale_because(path, root)
+    if reason is not None:
+        raise LibraryUnavailable(f"{reason} even after 'make lib'")
+    return path
+
+
+# Every ctypes mirror of a public struct, by its C name (rins_sil_sizeof).
+MIRRORS: dict[str, type] = {}
+
+
 @functools.lru_cache(maxsize=1)
 def load_library() -> ctypes.CDLL:
-    """Loads the core once (building it with make if this checkout lacks it)."""
-    path = library_path()
-    if not path.exists() and "RINS_LIB" not in os.environ and (REPO_ROOT / "Makefile").exists():
-        subprocess.run(["make", "-s", "-C", str(REPO_ROOT), "lib"], check=True)
-    if not path.exists():
-        raise FileNotFoundError(f"navigation core library not found at {path}; run 'make lib'")
+    """Loads the core once, rebuilt first if it is missing or older than the
+    core's sources (ensure_library), and checks every struct mirror's size
+    against the library's own sizeof."""
+    path = ensure_library()
     lib = ctypes.CDLL(str(path))
     _vp, _sz = ctypes.c_void_p, ctypes.c_size_t
     signatures = {
@@ -251,18 +313,20 @@ def load_library() -> ctypes.CDLL:
         "rins_ins_config_error_index": ([_vp], ctypes.c_int),
         "rins_triad_condition_limit": ([], ctypes.c_double),
         "rins_sil_ins_run": ([_vp, _vp, _vp, _vp, _sz, _sz, _vp, _vp, _sz, ctypes.POINTER(SilTally)], ctypes.c_int),
+        "rins_sil_sizeof": ([ctypes.c_char_p], ctypes.c_uint32),
+        "rins_telemetry_compute": ([_vp, ctypes.POINTER(TelemetryOrigin), _vp], None),
     }
     for name, (argtypes, restype) in signatures.items():
         getattr(lib, name).argtypes = argtypes
         getattr(lib, name).restype = restype
-    for name in ("rins_nav_sizeof_config", "rins_nav_sizeof_state", "rins_nav_sizeof_solution",
-                 "rins_ins_sizeof_config", "rins_ins_sizeof_state", "rins_ins_sizeof_status"):
+    for name in ("rins_nav_sizeof_state", "rins_ins_sizeof_state"):
         getattr(lib, name).argtypes = []
         getattr(lib, name).restype = ctypes.c_uint32
-    for struct, name in ((NavConfig, "rins_nav_sizeof_config"), (Solution, "rins_nav_sizeof_solution"),
-                         (InsConfig, "rins_ins_sizeof_config"), (InsStatus, "rins_ins_sizeof_status")):
-        if ctypes.sizeof(struct) != getattr(lib, name)():
-            raise RuntimeError(f"{struct.__name__} mirror does not match the library ({name})")
+    for c_name, struct in MIRRORS.items():
+        size = lib.rins_sil_sizeof(c_name.encode())
+        if ctypes.sizeof(struct) != size:
+            raise RuntimeError(f"{struct.__name__} mirror has {ctypes.sizeof(struct)} bytes, the library's "
+                               f"{c_name} {size} ({path}; host/core.py and the C header differ)")
     return lib
 
 
@@ -464,10 +528,7 @@ TELEMETRY_DTYPE = np.dtype(Telemetry)
 def telemetry(solutions: np.ndarray, origin: tuple[float, float, float]) -> np.ndarray:
     """The core's own conversion (rins_telemetry_compute) of solutions to what
     MAVLink carries, so that SIL results compare bit for bit with the firmware's."""
-    lib = load_library()
-    fn = lib.rins_telemetry_compute
-    fn.argtypes = [ctypes.c_void_p, ctypes.POINTER(TelemetryOrigin), ctypes.c_void_p]
-    fn.restype = None
+    fn = load_library().rins_telemetry_compute
     sols = np.ascontiguousarray(solutions, dtype=SOLUTION_DTYPE)
     out = np.zeros(sols.shape[0], dtype=TELEMETRY_DTYPE)
     o = TelemetryOrigin(*origin)
@@ -476,3 +537,11 @@ def telemetry(solutions: np.ndarray, origin: tuple[float, float, float]) -> np.n
     for i in range(sols.shape[0]):
         fn(base_in + i * SOLUTION_DTYPE.itemsize, ctypes.byref(o), base_out + i * TELEMETRY_DTYPE.itemsize)
     return out
+
+
+MIRRORS.update({
+    "rins_triad_config_t": TriadConfig, "rins_nav_config_t": NavConfig, "rins_imu_sample_t": ImuSample,
+    "rins_solution_t": Solution, "rins_sensor_spec_t": SensorSpec, "rins_alignment_plan_t": AlignmentPlan,
+    "rins_ins_config_t": InsConfig, "rins_ins_status_t": InsStatus, "rins_sil_tally_t": SilTally,
+    "rins_telemetry_origin_t": TelemetryOrigin, "rins_telemetry_t": Telemetry,
+})

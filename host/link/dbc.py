@@ -46,6 +46,7 @@ __all__ = [
     "MalformedFrame",
     "UnknownFrame",
     "UnsupportedMessage",
+    "choices",
     "codec",
     "database",
     "message",
@@ -297,6 +298,18 @@ class FastCodec:
             raise MalformedFrame(f"{layout.name}: {len(data)} data bytes, the DBC says {layout.length}")
         return can.Message(arbitration_id=layout.frame_id, data=data, is_fd=layout.is_fd,
                            bitrate_switch=layout.is_fd, is_extended_id=layout.is_extended)
+
+
+@functools.cache
+def choices(message: str, signal: str) -> dict[str, int]:
+    """A signal's value table (the DBC's VAL_ line) as {name: raw value}, e.g.
+    choices("HOST_CONTROL", "command")["run_start"]: the one place the
+    command and mode numbers are written is the DBC (the C side uses the
+    *_CHOICE macros cantools generates from the same lines)."""
+    sig = database().get_message_by_name(message).get_signal_by_name(signal)
+    if not sig.choices:
+        raise UnsupportedMessage(f"{message}.{signal} has no value table in {DBC_PATH.name}")
+    return {str(name): int(value) for value, name in sig.choices.items()}
 
 
 @functools.cache

@@ -29,16 +29,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..link import dbc as _dbc
 from . import kernels
 from .rng import Sfc64Stream
 from .scenario import TurntableConfig
 
 TWO_PI = 2.0 * math.pi
 
-MODE_STOP = 0
-MODE_RATE = 1
-MODE_POSITION = 2
-MODE_MOVE = 3
+# The command modes are the CAN contract's: TT_COMMAND's mode value table in
+# the DBC (the firmware sends them with the generated *_CHOICE macros).
+MODE_STOP, MODE_RATE, MODE_POSITION, MODE_MOVE = (
+    _dbc.choices("TT_COMMAND", "mode")[name] for name in ("stop", "rate", "position", "move"))
 
 
 def plan_rate_change(omega_from: float, omega_to: float, accel_limit: float, step_s: float) -> np.ndarray:

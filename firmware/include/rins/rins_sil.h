@@ -50,6 +50,17 @@ int rins_sil_ins_run(rins_ins_t *ins, const double *gyro_counts, const double *a
                      rins_solution_t *outputs, rins_ins_status_t *statuses, size_t max_outputs,
                      rins_sil_tally_t *tally);
 
+/**
+ * sizeof the public type named `type_name` ("rins_solution_t", ...), for a
+ * binding to check its mirrors of the structs against the library it loaded
+ * (host/core.py checks every one); 0 for a name that is not one of them or
+ * NULL.  The names: rins_triad_config_t, rins_nav_config_t,
+ * rins_imu_sample_t, rins_solution_t, rins_sensor_spec_t,
+ * rins_alignment_plan_t, rins_ins_config_t, rins_ins_status_t,
+ * rins_sil_tally_t, rins_telemetry_origin_t, rins_telemetry_t.
+ */
+uint32_t rins_sil_sizeof(const char *type_name);
+
 #ifdef __cplusplus
 }
 #endif

@@ -79,11 +79,28 @@ static void send_ack(fw_app_t *app, fw_outbox_t *out, uint32_t seq)
     app->faults_since_ack = 0u;
 }
 
+/* The core's turntable mode as the DBC's TT_COMMAND mode value (VAL_ 512
+ * mode): the wire values are the DBC's, the enum is the core's. */
+static uint8_t tt_mode_on_wire(rins_turntable_mode_t mode)
+{
+    switch (mode) {
+    case RINS_TURNTABLE_RATE:
+        return RINS_CAN_DB_TT_COMMAND_MODE_RATE_CHOICE;
+    case RINS_TURNTABLE_POSITION:
+        return RINS_CAN_DB_TT_COMMAND_MODE_POSITION_CHOICE;
+    case RINS_TURNTABLE_MOVE:
+        return RINS_CAN_DB_TT_COMMAND_MODE_MOVE_CHOICE;
+    case RINS_TURNTABLE_STOP:
+    default:
+        return RINS_CAN_DB_TT_COMMAND_MODE_STOP_CHOICE;
+    }
+}
+
 static void tt_command_frame(uint32_t seq, const rins_turntable_command_t *cmd, uint8_t data[RINS_CAN_DB_TT_COMMAND_LENGTH])
 {
     struct rins_can_db_tt_command_t m;
     m.seq = seq;
-    m.mode = (uint8_t)cmd->mode;
+    m.mode = tt_mode_on_wire(cmd->mode);
     m.rate = cmd->rate_rad_s;
     m.angle = cmd->angle_rad;
     (void)rins_can_db_tt_command_pack(data, &m, RINS_CAN_DB_TT_COMMAND_LENGTH);
@@ -443,7 +460,7 @@ uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double no
             rins_can_db_host_control_unpack(&m, frame->data, frame->len) != 0) {
             break;
         }
-        if (m.command == 2u && !app->ended) {
+        if (m.command == RINS_CAN_DB_HOST_CONTROL_COMMAND_RUN_END_CHOICE && !app->ended) {
             /* End of run: fill what is missing up to the last sample sent. */
             const uint32_t tail = m.last_seq - app->last_seq; /* wrap-safe */
             if (app->started && tail > app->config.link.max_gap_steps && tail < 0x80000000u) {
@@ -464,7 +481,7 @@ uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double no
             (void)snprintf(text, sizeof text, "run ended: %lu samples, %lu missing",
                            (unsigned long)app->counters.imu_received, (unsigned long)app->counters.imu_missing);
             fw_app_text(app, out, FW_SEVERITY_NOTICE, text);
-        } else if (m.command == 1u) {
+        } else if (m.command == RINS_CAN_DB_HOST_CONTROL_COMMAND_RUN_START_CHOICE) {
             fw_app_text(app, out, FW_SEVERITY_INFO, "run started");
         }
         return steps;

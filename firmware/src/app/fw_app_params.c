@@ -83,7 +83,7 @@ int fw_app_param_get(const fw_app_t *app, uint16_t index, char name[FW_PARAM_NAM
         *value = (float)c->rotation.scheme;
         break;
     case P_ROT_RATE_DPS:
-        *value = (float)(c->rotation.rate_rad_s * 180.0 / FW_PI);
+        *value = (float)(c->rotation.rate_rad_s * 180.0 / RINS_PI);
         break;
     case P_ROT_TURNS:
         *value = (float)c->rotation.turns_per_reversal;
@@ -142,7 +142,7 @@ int fw_app_param_set(fw_app_t *app, uint16_t index, float value)
         rot.scheme = (rins_rotation_scheme_t)(int)v;
         return restart_rotation(app, &rot);
     case P_ROT_RATE_DPS:
-        rot.rate_rad_s = v * FW_PI / 180.0;
+        rot.rate_rad_s = v * RINS_PI / 180.0;
         return restart_rotation(app, &rot);
     case P_ROT_TURNS:
         if (v != floor(v) || v < 1.0 || v > 1000.0) {
@@ -177,7 +177,7 @@ int fw_app_reset_navigation(fw_app_t *app)
     rins_solution_t sol;
     rins_nav_get_solution(&app->nav, &sol);
     cfg.encoder_angle_rad = sol.encoder_angle_rad;
-    if (cfg.encoder_angle_rad > FW_PI) {
+    if (cfg.encoder_angle_rad > RINS_PI) {
         cfg.encoder_angle_rad -= FW_TWO_PI;
     }
     return (rins_nav_init(&app->nav, &cfg) == RINS_OK) ? 0 : -1;

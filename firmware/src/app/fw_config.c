@@ -10,18 +10,17 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define PI 3.14159265358979323846
 
 void fw_config_default(fw_config_t *config)
 {
     memset(config, 0, sizeof *config);
     rins_nav_config_default(&config->nav);
     config->rotation.scheme = RINS_ROTATION_CONTINUOUS;
-    config->rotation.rate_rad_s = 6.0 * (PI / 180.0);
+    config->rotation.rate_rad_s = 6.0 * (RINS_PI / 180.0);
     config->rotation.turns_per_reversal = 1u;
     config->rotation.n_positions = 2u;
     config->rotation.positions_rad[0] = 0.0;
-    config->rotation.positions_rad[1] = PI;
+    config->rotation.positions_rad[1] = RINS_PI;
     config->rotation.dwell_s = 300.0;
     config->telemetry.attitude_hz = 10.0;
     config->telemetry.position_hz = 10.0;
@@ -283,7 +282,7 @@ int fw_config_set(fw_config_t *config, const char *key, const char *value, char 
     }
     if (strcmp(key, "link.encoder_jump_rad") == 0) {
         if (set_doubles(key, value, &config->link.encoder_jump_rad, 1, 0, error, size) != 0 ||
-            !(config->link.encoder_jump_rad > 0.0 && config->link.encoder_jump_rad <= PI)) {
+            !(config->link.encoder_jump_rad > 0.0 && config->link.encoder_jump_rad <= RINS_PI)) {
             return fail(error, size, key, "expected an angle in (0, pi] rad");
         }
         return 0;

@@ -8,9 +8,9 @@
 #include <stdint.h>
 
 #include "fw_app.h"
+#include "rins/rins_libm.h" /* RINS_PI */
 
-#define FW_PI 3.14159265358979323846
-#define FW_TWO_PI (2.0 * FW_PI)
+#define FW_TWO_PI (2.0 * RINS_PI)
 
 /* MAV_SEVERITY values of STATUSTEXT lines (the MAVLink common set), without
  * the generated headers: the application logic does not depend on them. */

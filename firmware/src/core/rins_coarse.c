@@ -38,7 +38,6 @@ void rins_coarse_init(rins_coarse_t *coarse, double step_s, double latitude_rad,
 /* Hann weight of epoch k = 1, 2, ... */
 static double window_weight(const rins_coarse_t *coarse, uint32_t k)
 {
-    const double pi = 3.14159265358979323846;
     double s;
     if (coarse->window_epochs == 0u) {
         return 1.0;
@@ -46,7 +45,7 @@ static double window_weight(const rins_coarse_t *coarse, uint32_t k)
     if (k > coarse->window_epochs) {
         return 0.0;
     }
-    s = rins_sin(pi * (double)k / (double)(coarse->window_epochs + 1u));
+    s = rins_sin(RINS_PI * (double)k / (double)(coarse->window_epochs + 1u));
     return s * s;
 }
 

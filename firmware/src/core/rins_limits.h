@@ -8,10 +8,11 @@
 #ifndef RINS_LIMITS_H
 #define RINS_LIMITS_H
 
-#define RINS_LIMIT_PI 3.14159265358979323846
-#define RINS_LIMIT_HALF_PI (0.5 * RINS_LIMIT_PI)
-#define RINS_LIMIT_TWO_PI (2.0 * RINS_LIMIT_PI)
-#define RINS_LIMIT_DEG (RINS_LIMIT_PI / 180.0)
+#include "rins/rins_libm.h" /* RINS_PI */
+
+#define RINS_LIMIT_HALF_PI (0.5 * RINS_PI)
+#define RINS_LIMIT_TWO_PI (2.0 * RINS_PI)
+#define RINS_LIMIT_DEG (RINS_PI / 180.0)
 
 #define RINS_LIMIT_STEP_MIN_S 1.0e-4
 #define RINS_LIMIT_STEP_MAX_S 1.0

@@ -87,7 +87,7 @@ static int validate_config(const rins_nav_config_t *c, int *bad_index)
             return RINS_ERR_VELOCITY;
         }
     }
-    if (!in_range(c->roll_rad, -RINS_LIMIT_PI, RINS_LIMIT_PI)) {
+    if (!in_range(c->roll_rad, -RINS_PI, RINS_PI)) {
         return RINS_ERR_ROLL;
     }
     if (!in_range(c->pitch_rad, -RINS_LIMIT_HALF_PI, RINS_LIMIT_HALF_PI)) {

@@ -3,6 +3,8 @@
  */
 #include "rins/rins_sil.h"
 
+#include "rins/rins_telemetry.h"
+
 /* One loop for both entry points: `step` advances the state, `output`
  * writes solution j (and status j when there are statuses), `nav` is the
  * navigation core inside the state (for the step count and the tallies). */
@@ -103,4 +105,49 @@ int rins_sil_ins_run(rins_ins_t *ins, const double *gyro_counts, const double *a
     }
     return run_batch(ins, &ins->nav, ins_step, ins_output, gyro_counts, accel_counts, encoder_angle_rad, n_samples,
                      output_every, outputs, statuses, max_outputs, tally);
+}
+
+/* ------------------------------------------------------------ type sizes */
+
+typedef struct {
+    const char *name;
+    uint32_t size;
+} type_size_t;
+
+static const type_size_t TYPE_SIZES[] = {
+    {"rins_triad_config_t", (uint32_t)sizeof(rins_triad_config_t)},
+    {"rins_nav_config_t", (uint32_t)sizeof(rins_nav_config_t)},
+    {"rins_imu_sample_t", (uint32_t)sizeof(rins_imu_sample_t)},
+    {"rins_solution_t", (uint32_t)sizeof(rins_solution_t)},
+    {"rins_sensor_spec_t", (uint32_t)sizeof(rins_sensor_spec_t)},
+    {"rins_alignment_plan_t", (uint32_t)sizeof(rins_alignment_plan_t)},
+    {"rins_ins_config_t", (uint32_t)sizeof(rins_ins_config_t)},
+    {"rins_ins_status_t", (uint32_t)sizeof(rins_ins_status_t)},
+    {"rins_sil_tally_t", (uint32_t)sizeof(rins_sil_tally_t)},
+    {"rins_telemetry_origin_t", (uint32_t)sizeof(rins_telemetry_origin_t)},
+    {"rins_telemetry_t", (uint32_t)sizeof(rins_telemetry_t)},
+};
+
+/* The core takes nothing from the C library but libm: its own compare. */
+static int same_name(const char *a, const char *b)
+{
+    while (*a != '\0' && *a == *b) {
+        ++a;
+        ++b;
+    }
+    return *a == *b;
+}
+
+uint32_t rins_sil_sizeof(const char *type_name)
+{
+    size_t i;
+    if (type_name == NULL) {
+        return 0u;
+    }
+    for (i = 0u; i < sizeof TYPE_SIZES / sizeof TYPE_SIZES[0]; ++i) {
+        if (same_name(TYPE_SIZES[i].name, type_name)) {
+            return TYPE_SIZES[i].size;
+        }
+    }
+    return 0u;
 }

@@ -37,7 +37,7 @@ void rins_telemetry_compute(const rins_solution_t *solution, const rins_telemetr
 {
     const rins_solution_t *s = solution;
     rins_telemetry_t *t = telemetry;
-    const double to_deg = 180.0 / RINS_LIMIT_PI;
+    const double to_deg = 180.0 / RINS_PI;
     rins_mat3_t c_b_n;
     rins_mat3_t c_frd_ned;
     rins_quat_t q_frd_ned;
@@ -106,9 +106,9 @@ void rins_telemetry_compute(const rins_solution_t *solution, const rins_telemetr
     }
 
     dlon = s->longitude_rad - origin->longitude_rad;
-    if (dlon > RINS_LIMIT_PI) {
+    if (dlon > RINS_PI) {
         dlon -= RINS_LIMIT_TWO_PI;
-    } else if (dlon < -RINS_LIMIT_PI) {
+    } else if (dlon < -RINS_PI) {
         dlon += RINS_LIMIT_TWO_PI;
     }
     t->x_m = (float)((s->latitude_rad - origin->latitude_rad) * r_m);
