@@ -3,7 +3,6 @@ markdown.  Units at this edge: m/s, n mile, arcmin."""
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 from typing import Sequence
 
@@ -13,6 +12,8 @@ matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..io.table import read_table, write_table  # noqa: E402
+from ..io.vocabulary import ERROR_COLUMNS, SIL_RESOLUTION  # noqa: E402
 from ..sim.units import ARCMIN, NMI, to_unit  # noqa: E402
 
 SERIES_COLUMNS = (
@@ -34,28 +35,16 @@ def series_from_result(result, every: int = 1) -> dict[str, np.ndarray]:
     }
 
 
-def write_series(path: Path, series: dict[str, np.ndarray]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    columns = [c for c in SERIES_COLUMNS if c in series]
-    data = np.column_stack([series[c] for c in columns])
-    with open(path, "w", newline="") as handle:
-        handle.write("# navigation error = solution - truth; ENU; phi: attitude error (C_est = (I - [phi x]) C_true)\n")
-        writer = csv.writer(handle)
-        writer.writerow(columns)
-        for row in data:
-            writer.writerow([f"{x:.9g}" for x in row])
-
-
-def write_series_csv(path: Path, result, every: int = 1) -> None:
-    write_series(path, series_from_result(result, every))
+def write_series(path: Path, series: dict[str, np.ndarray], metadata: dict | None = None) -> None:
+    """An error series as a table of the output vocabulary (plain CSV header,
+    sidecar JSON with the frame and units; host/io)."""
+    columns = [c for c in ERROR_COLUMNS if c.name in series]
+    write_table(path.with_suffix(""), columns, {c.name: series[c.name] for c in columns},
+                resolution=SIL_RESOLUTION, metadata=metadata or {})
 
 
 def read_series(path: Path) -> dict[str, np.ndarray]:
-    with open(path) as handle:
-        lines = [line for line in handle if not line.startswith("#")]
-    header = lines[0].strip().split(",")
-    data = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
-    return {name: data[:, i] for i, name in enumerate(header)}
+    return dict(read_table(path).columns)
 
 
 def plot_fig2(series: dict[str, dict[str, np.ndarray]], path_velocity: Path, path_position: Path, title: str) -> None:

@@ -6,8 +6,10 @@
     rins analyze optimise [--objective ...]        best angles by differential evolution
     rins scenario check FILE...                    validate scenario files
     rins sil SCENARIO [--out DIR] [--json FILE]    one SIL run: navigation errors vs truth
+    rins replay LOG --scenario FILE [--out DIR]    a recorded IMU log (table or CAN log) through the core
     rins experiment [--out DIR] [--json]           the paper's 24 h experiment (make run)
     rins hil SCENARIO [...]                        the firmware as a virtual target on CAN
+    rins plot RUN_DIR [RUN_DIR...]                 error plots of sil/replay/hil runs, overlaid
 
 Units at this edge: degrees, deg/h, mGal, n mile; SI inside.
 Exit codes: 0 ok, 1 run done but its check failed (HIL: samples lost),
@@ -18,7 +20,7 @@ use), 130 interrupted, 141 stdout closed early.  Errors are one line:
 
 from __future__ import annotations
 
-from . import analyze, experiment, hil, scenario, sil
+from . import analyze, experiment, hil, plot, replay, scenario, sil
 from .common import Parser, run_guarded
 
 
@@ -42,7 +44,7 @@ def build_parser() -> Parser:
                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"rins {version()}")
     sub = parser.add_subparsers(dest="command", required=True)
-    for command in (analyze, scenario, sil, experiment, hil):
+    for command in (analyze, scenario, sil, replay, experiment, hil, plot):
         command.add_parser(sub)
     return parser
 

@@ -182,15 +182,26 @@ def prepare_outputs(folders: dict[str, Path | None] | None = None, files: dict[s
         _make_writable_folder(option, folder)
 
 
+TABLE_FORMATS = {"csv": ("csv",), "parquet": ("parquet",), "both": ("csv", "parquet")}
+
+
+def add_format_option(parser: argparse.ArgumentParser) -> None:
+    """--format of the tables a run writes (docs/outputs.md)."""
+    parser.add_argument("--format", choices=tuple(TABLE_FORMATS), default="csv", dest="table_format",
+                        help="tables as CSV (default), Parquet, or both; a sidecar JSON beside each says what "
+                             "the columns are")
+
+
 # ---------------------------------------------------------------- progress
 
 
-def progress_bar(total: int, description: str, unit: str = "step", disable: bool = False):
+def progress_bar(total: int | None, description: str, unit: str = "step", disable: bool = False):
     """The one progress bar (tqdm, on stderr): off with --no-progress and when
-    stderr is not a terminal (logs, pipes, tests); gone when done."""
+    stderr is not a terminal (logs, pipes, tests); gone when done.  total
+    None: a count without an end (a log of unknown length)."""
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=description, unit=unit, unit_scale=total >= 10_000, leave=False,
+    return tqdm(total=total, desc=description, unit=unit, unit_scale=total is None or total >= 10_000, leave=False,
                 disable=True if disable else None, dynamic_ncols=True, mininterval=0.5)
 
 

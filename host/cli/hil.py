@@ -70,10 +70,13 @@ def run(args: argparse.Namespace) -> int:
             result = hil_run.run(progress=bar.update)
         except HilError as exc:
             raise CliError(str(exc), "see docs/hil.md", EXIT_ENVIRONMENT) from None
-    _print_summary(result)
+    navigation = _navigation_summary(s, result)
+    _print_summary(result, navigation)
     if args.json:
         summary = result.summary()
         summary.pop("stream", None)
+        summary["navigation"] = navigation  # the figures every run gives (host/io/navigation.py)
+        summary["firmware"] = {**summary["firmware"], "faults_seen": _faults(result)}
         args.json.write_text(json.dumps(summary, indent=2, default=str) + "\n")
     if result.lost != 0:
         print(f"rins hil: {result.lost} samples lost", file=sys.stderr)
@@ -81,7 +84,32 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _print_summary(result) -> None:
+def _navigation_summary(s, result) -> dict | None:
+    """The firmware's MAVLink telemetry (NED, converted to ENU) against the
+    truth: the same figures as `rins sil`, at MAVLink's resolution."""
+    from ..io.mavlink import telemetry_states
+    from ..io.navigation import NavStates, error_table, summarise
+    from ..io.vocabulary import MAVLINK_RESOLUTION
+    from ..sim.trajectory import make_trajectory
+
+    telemetry = telemetry_states(result.stream)
+    if telemetry is None:
+        return None
+    t, estimate = telemetry
+    truth = NavStates.from_truth(make_trajectory(s.initial, s.trajectory, s.duration_s + 1.0).state(t))
+    return summarise(error_table(t, estimate, truth), MAVLINK_RESOLUTION)
+
+
+def _faults(result) -> str:
+    from ..io.faults import describe_faults
+
+    return describe_faults(int(result.firmware.get("faults_seen", 0)))
+
+
+def _print_summary(result, navigation: dict | None) -> None:
+    from ..io.navigation import format_summary
+    from ..io.vocabulary import MAVLINK_RESOLUTION
+
     fw = result.firmware
     print(f"{result.scenario}: {result.samples} samples over {result.transport} in {result.wall_s:.2f} s "
           f"({result.realtime_factor:.0f}x real time); MAVLink: {result.telemetry_messages} messages, "
@@ -91,9 +119,8 @@ def _print_summary(result) -> None:
           f"duplicate {fw.get('imu_duplicate')}, out of order {fw.get('imu_out_of_order')}, "
           f"timeouts {fw.get('imu_timeouts')}, encoder stale {fw.get('encoder_stale')}, jumps {fw.get('encoder_jump')}, "
           f"unknown {fw.get('unknown_frames')}, malformed {fw.get('malformed_frames')}")
-    if result.nav_errors:
-        e = result.nav_errors
-        print(f"  navigation vs truth: max |dPe| {e['dPe_max_m']:.2f} m, max |dPn| {e['dPn_max_m']:.2f} m, "
-              f"max |dVe| {e['dVe_max_mps']:.4f} m/s, max |dVn| {e['dVn_max_mps']:.4f} m/s")
+    print(f"  faults seen: {_faults(result)}")
+    if navigation:
+        print(f"  navigation vs truth (MAVLink, ENU): {format_summary(navigation, MAVLINK_RESOLUTION)}")
     for text in result.statustext:
         print(f"  STATUSTEXT: {text}")

@@ -1,0 +1,71 @@
+"""Error plots of any run folder (`rins plot`): position, velocity, tilt and
+heading errors against time, several runs overlaid (host/io/runs.load_run
+reads SIL, replay and HIL folders).  Units chosen for the figures' size:
+position in m, or n mile beyond 2 n mile; time in s, min or h."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only, no display
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..sim.units import NMI  # noqa: E402
+
+FORMATS = (".png", ".svg", ".pdf")
+
+
+def _time_axis(runs) -> tuple[float, str]:
+    longest = max((float(np.max(r.errors["time_s"])) for r in runs if r.errors.rows), default=0.0)
+    if longest > 2 * 3600:
+        return 3600.0, "h"
+    if longest > 600:
+        return 60.0, "min"
+    return 1.0, "s"
+
+
+def _position_unit(runs) -> tuple[float, str]:
+    biggest = max((float(np.max(np.abs(np.concatenate([r.errors["dPe_m"], r.errors["dPn_m"]]))))
+                   for r in runs if r.errors.rows), default=0.0)
+    return (NMI, "n mile") if biggest > 2 * NMI else (1.0, "m")
+
+
+def plot_runs(runs: Sequence, path: Path, title: str | None = None) -> None:
+    """One figure, 4 x 2 panels: east/north position, east/north velocity,
+    east/north tilt (phi), heading and height errors; one colour per run."""
+    t_scale, t_unit = _time_axis(runs)
+    p_scale, p_unit = _position_unit(runs)
+    panels = (
+        ("dPe_m", p_scale, f"east position error ({p_unit})"),
+        ("dPn_m", p_scale, f"north position error ({p_unit})"),
+        ("dVe_mps", 1.0, "east velocity error (m/s)"),
+        ("dVn_mps", 1.0, "north velocity error (m/s)"),
+        ("phi_e_arcmin", 1.0, "tilt error phi_E (arcmin)"),
+        ("phi_n_arcmin", 1.0, "tilt error phi_N (arcmin)"),
+        ("heading_error_arcmin", 1.0, "heading error (arcmin)"),
+        ("dPu_m", 1.0, "height error (m)"),
+    )
+    fig, axes = plt.subplots(4, 2, figsize=(11, 10.5), sharex=True)
+    for ax, (column, scale, label) in zip(axes.flat, panels):
+        for k, run in enumerate(runs):
+            e = run.errors
+            if column not in e:
+                continue
+            ax.plot(e["time_s"] / t_scale, e[column] / scale, linewidth=1.0, color=f"C{k % 10}",
+                    label=f"{run.name} ({run.kind})")
+        ax.set_ylabel(label, fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useOffset=False)
+    for ax in axes[-1]:
+        ax.set_xlabel(f"time ({t_unit})")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=min(len(labels), 3), fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, 0.955))
+    fig.suptitle(title or "Navigation errors (estimate - truth, ENU)", y=0.99)
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

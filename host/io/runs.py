@@ -1,0 +1,160 @@
+"""A run's folder: its tables (errors, navigation, truth) and run.json --
+the same layout for `rins sil`, `rins replay` and (once it adopts this
+layer) `rins hil` -- and reading any run folder back for plots.
+
+    RUN_DIR/errors.csv|.parquet + errors.json    estimate - truth (ERROR_COLUMNS)
+    RUN_DIR/navigation.*                         what the navigator said (NAVIGATION_COLUMNS)
+    RUN_DIR/truth.*                              the truth at the same instants
+    RUN_DIR/run.json                             kind, name, summary, the tables' files, extras
+
+RunRecorder streams the tables chunk by chunk (bounded memory but for the
+error figures the summary needs: 11 numbers an output) and removes them all
+if the run fails, so a folder holds a whole run or nothing.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .navigation import NavStates, error_table, navigation_table, summarise
+from .table import Table, TableError, TableWriter, find_table, read_table
+from .vocabulary import ERROR_COLUMNS, ERROR_DEFINITION, MAVLINK_RESOLUTION, NAVIGATION_COLUMNS
+
+RUN_FORMAT = "rins run 1"
+TABLES = ("errors", "navigation", "truth")
+
+
+class RunRecorder:
+    """The tables and the summary of one run; out_dir None keeps only the summary."""
+
+    def __init__(self, out_dir: Path | None, kind: str, name: str, resolution: Mapping[str, float],
+                 formats: Sequence[str] = ("csv",), metadata: Mapping | None = None, tables: Sequence[str] = TABLES):
+        self.out_dir, self.kind, self.name = out_dir, kind, name
+        self.resolution = dict(resolution)
+        self.metadata = {"kind": kind, "name": name, **(metadata or {})}
+        self._errors: list[dict[str, np.ndarray]] = []
+        self.writers: dict[str, TableWriter] = {}
+        if out_dir is not None:
+            columns = {"errors": ERROR_COLUMNS, "navigation": NAVIGATION_COLUMNS, "truth": NAVIGATION_COLUMNS}
+            for t in tables:
+                self.writers[t] = TableWriter(out_dir / t, columns[t], formats, resolution, self.metadata,
+                                              definition=ERROR_DEFINITION if t == "errors" else None)
+
+    def add(self, time_s: np.ndarray, estimate: NavStates, truth: NavStates | None) -> None:
+        """One chunk of outputs: the navigator's states and (when known) the truth's."""
+        if "navigation" in self.writers:
+            self.writers["navigation"].append(navigation_table(time_s, estimate))
+        if truth is None:
+            return
+        errors = error_table(time_s, estimate, truth)
+        self._errors.append(errors)
+        if "truth" in self.writers:
+            self.writers["truth"].append(navigation_table(time_s, truth))
+        if "errors" in self.writers:
+            self.writers["errors"].append(errors)
+
+    def errors(self) -> dict[str, np.ndarray]:
+        if not self._errors:
+            return {c.name: np.zeros(0) for c in ERROR_COLUMNS}
+        return {k: np.concatenate([e[k] for e in self._errors]) for k in self._errors[0]}
+
+    def summary(self) -> dict | None:
+        """The run's figures (navigation.SUMMARY_KEYS), None without a truth."""
+        return summarise(self.errors(), self.resolution) if self._errors else None
+
+    def finish(self, extra: Mapping | None = None) -> dict:
+        """Closes the tables, writes run.json; returns its contents."""
+        files = {t: {k: v.name for k, v in w.close().items()} for t, w in self.writers.items()}
+        run = {"format": RUN_FORMAT, **self.metadata, "summary": self.summary(), "tables": files, **(extra or {})}
+        if self.out_dir is not None:
+            (self.out_dir / "run.json").write_text(json.dumps(run, indent=2, default=str) + "\n")
+        return run
+
+    def abort(self) -> None:
+        for w in self.writers.values():
+            w.abort()
+
+    def __enter__(self) -> "RunRecorder":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is not None:
+            self.abort()
+
+
+# ------------------------------------------------------------------ reading
+
+
+@dataclass
+class Run:
+    """A run read back: its name, kind and error table (and run.json)."""
+
+    name: str
+    kind: str
+    errors: Table
+    info: dict = field(default_factory=dict)
+
+
+class RunError(TableError):
+    """A folder or file that is not a run this layer can read."""
+
+
+def load_run(path: Path) -> Run:
+    """A run folder (run.json and errors.*), a HIL folder of the older layout
+    (telemetry.csv in NED beside truth.csv), or an error table file."""
+    path = Path(path)
+    if not path.exists():
+        raise RunError(f"{path}: no such run folder or table")
+    if path.is_file():
+        table = read_table(path)
+        _require_errors(table, path)
+        meta = table.meta.get("run", {})
+        return Run(meta.get("name", path.stem), meta.get("kind", "table"), table, meta)
+    info = json.loads((path / "run.json").read_text()) if (path / "run.json").exists() else {}
+    try:
+        table = read_table(find_table(path / "errors"))
+    except TableError:
+        if (path / "telemetry.csv").exists() and (path / "truth.csv").exists():
+            return _legacy_hil_run(path)
+        raise RunError(f"{path}: not a run folder (no errors.csv or errors.parquet, and no HIL telemetry.csv "
+                       "beside truth.csv)") from None
+    _require_errors(table, path)
+    return Run(info.get("name", path.name), info.get("kind", "run"), table, info)
+
+
+def _require_errors(table: Table, path: Path) -> None:
+    missing = [c.name for c in ERROR_COLUMNS if c.name not in table and c.name != "heading_error_arcmin"]
+    if missing:
+        raise RunError(f"{path}: not an error table: no column {', '.join(missing[:3])}"
+                       f"{' ...' if len(missing) > 3 else ''}")
+
+
+def _legacy_hil_run(path: Path) -> Run:
+    """A HIL folder as host/link/hil/outputs.py writes it today: telemetry.csv
+    (MAVLink's NED: vn, ve, vd) and truth.csv (ENU) once a second."""
+    from ..sim.units import DEG
+
+    tel, tru = read_table(path / "telemetry.csv"), read_table(path / "truth.csv")
+    t = tel["time_s"]
+    if not len(t) or not len(tru["time_s"]):
+        raise RunError(f"{path}: telemetry.csv or truth.csv has no rows")
+
+    def at_t(name: str, unwrap: bool = False) -> np.ndarray:
+        y = tru[name] * DEG if unwrap else tru[name]
+        y = np.unwrap(y) if unwrap else y
+        return np.interp(t, tru["time_s"], y)
+
+    truth = NavStates(at_t("lat_deg") * DEG, at_t("lon_deg") * DEG, at_t("height_m"),
+                      np.column_stack([at_t("ve_mps"), at_t("vn_mps"), at_t("vu_mps")]),
+                      at_t("roll_deg", True), at_t("pitch_deg", True), at_t("yaw_deg", True))
+    estimate = NavStates(tel["lat_deg"] * DEG, tel["lon_deg"] * DEG, tel["alt_m"],
+                         np.column_stack([tel["ve_mps"], tel["vn_mps"], -tel["vd_mps"]]),
+                         tel["roll_deg"] * DEG, tel["pitch_deg"] * DEG, tel["yaw_deg"] * DEG)
+    errors = error_table(t, estimate, truth)
+    res = MAVLINK_RESOLUTION
+    return Run(path.name, "hil", Table(errors, {"resolution": res}, path), {"summary": summarise(errors, res)})

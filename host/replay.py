@@ -1,0 +1,86 @@
+"""Replay: a recorded IMU log (host/io/imu_log.py) through the navigation
+core, as `rins sil` runs the simulator's, with errors against the log's
+truth (or the scenario's, for logs recorded from this simulator).
+
+The scenario describes the unit (installation, lsb, rate, what the
+navigation is told) and where it starts ([initial], [alignment]); the log
+gives the samples.  Running the log through the firmware over the HIL link
+(--firmware) is not done yet: the HIL run object is being reworked
+(docs/outputs.md says what is left).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from . import core
+from .io.imu_log import ImuLog
+from .io.navigation import NavStates
+from .io.runs import RunRecorder
+from .sil import ins_config
+from .sim.scenario import Scenario
+from .sim.simulation import Simulation
+from .sim.trajectory import make_trajectory
+
+TRUTH_SOURCES = ("log", "scenario", "none")
+
+
+@dataclass
+class ReplayResult:
+    steps: int
+    outputs: int
+    samples_rejected: int
+    encoder_rejected: int
+    solutions: np.ndarray  # structured, core.SOLUTION_DTYPE (kept only with keep_solutions)
+
+
+def replay(scenario: Scenario, log: ImuLog, recorder: RunRecorder, truth: str = "log",
+           progress: Callable[[int], None] | None = None, keep_solutions: bool = False) -> ReplayResult:
+    """Steps the core over every sample of the log; at each output the
+    solution goes to the recorder with the truth asked for ("log": the log's
+    columns; "scenario": the log was recorded from this simulator and
+    scenario, e.g. rins hil's can.log, so the truth and the turntable's
+    reading at t = 0 are the scenario's; "none")."""
+    if truth not in TRUTH_SOURCES:
+        raise ValueError(f"truth {truth!r}: allowed {', '.join(TRUTH_SOURCES)}")
+    if truth == "log" and not log.has_truth:
+        raise ValueError(f"{log.path}: the log has no truth columns")
+    step_s = scenario.step_s
+    every = max(1, int(round(scenario.rate_hz / scenario.navigation.output_rate_hz)))
+    # A log of this simulator (truth "scenario") starts where the simulator
+    # does: the table's reading at t = 0, before the first step's motion.
+    initial_encoder = Simulation(scenario).initial_encoder_rad if truth == "scenario" else log.initial_encoder_rad
+    nav = core.Ins(ins_config(scenario, initial_encoder))
+    trajectory = make_trajectory(scenario.initial, scenario.trajectory, scenario.duration_s) if truth == "scenario" else None
+    steps = outputs = rejected = encoder_rejected = 0
+    kept = []
+    for chunk in log.chunks():
+        result = nav.run(chunk.gyro_counts, chunk.accel_counts, chunk.encoder_rad, every)
+        steps += result.steps
+        rejected += result.samples_rejected
+        encoder_rejected += result.encoder_rejected
+        sol = result.solutions
+        out_steps = np.arange(-(-chunk.first_step // every) * every, chunk.first_step + chunk.n, every)
+        if out_steps.size != sol.shape[0]:
+            raise RuntimeError("core outputs and log samples are out of step")
+        t = out_steps * step_s
+        if trajectory is not None and t.size and t[-1] > scenario.duration_s + 1e-9:
+            raise ValueError(f"{log.path}: the log runs past the scenario's {scenario.duration_s:g} s, the truth's "
+                             "end (give the scenario a longer duration, or --duration)")
+        if truth == "log":
+            reference = chunk.truth.take(out_steps - chunk.first_step)
+        elif truth == "scenario":
+            reference = NavStates.from_truth(trajectory.state(t))
+        else:
+            reference = None
+        recorder.add(t, NavStates.from_solutions(sol), reference)
+        outputs += sol.shape[0]
+        if keep_solutions:
+            kept.append(sol)
+        if progress is not None:
+            progress(chunk.n)
+    solutions = np.concatenate(kept) if kept else np.zeros(0, core.SOLUTION_DTYPE)
+    return ReplayResult(steps, outputs, rejected, encoder_rejected, solutions)
