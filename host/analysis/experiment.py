@@ -256,6 +256,15 @@ def run_experiment(duration_s: float | None = None, runs: int = 3, workers: int 
 # ------------------------------------------------------------------ outputs
 
 
+PAPER_DURATION_S = 24 * 3600.0
+
+
+def comparability_note(exp: ExperimentResult) -> str | None:
+    """What keeps the table from the paper's (a run of another length), or None."""
+    duration = next(iter(exp.results.values())).case.scenario.duration_s if exp.results else PAPER_DURATION_S
+    return report.duration_caveat(duration, PAPER_DURATION_S)
+
+
 def _paper_dict(scheme: str) -> dict[str, float]:
     return dict(zip(TABLE_KEYS, PAPER_TABLE2[scheme]))
 
@@ -272,7 +281,7 @@ def summary_json(exp: ExperimentResult) -> list[dict]:
     out = []
     for scheme in SCHEMES:
         primary = exp.results[main_key(scheme, *PRIMARY)]
-        entry = {"scheme": SCHEME_TITLES[scheme], "variant": f"{PRIMARY[0]} model, {PRIMARY[1]} gyros"}
+        entry = {"scheme": SCHEME_TITLES[scheme], "key": scheme, "variant": f"{PRIMARY[0]} model, {PRIMARY[1]} gyros"}
         entry.update(primary.table)
         entry["paper"] = _paper_dict(scheme)
         mc = [primary] + [r for r in exp.results.values() if r.case.scheme == scheme and r.case.purpose == "mc"]

@@ -15,6 +15,7 @@ Magnitudes are returned in the unit of the bias given (mGal in, mGal out).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -107,12 +108,20 @@ def _nue(e: Equivalent) -> dict[str, float]:
     return {"N": e.north, "E": e.east, "U": e.up}
 
 
-def table1_rows(bias: float = PAPER_BIAS) -> list[dict]:
+SENSORS = {"mGal": ("accelerometer", "accelerometer bias"), "deg/h": ("gyro", "gyro drift")}
+
+
+def table1_rows(bias: float = PAPER_BIAS, unit: str = "mGal") -> list[dict]:
     """Table 1: the paper's N, E, U beside Eq. 8 (ours) and the physical model,
-    with differences (ours - paper), as plain dicts (JSON-ready)."""
+    with differences (ours - paper), as plain dicts (JSON-ready), for `bias`
+    in `unit` on each sensor axis.  The equivalents are linear in the bias
+    and the geometry is the same for gyros and accelerometers, so the paper's
+    values (for 2 mGal) are rescaled to bias / 2 of theirs, in `unit`."""
+    sensor, _ = SENSORS[unit]
+    scale = bias / PAPER_BIAS
     rows = []
     for number, (alpha, beta, (n, e, u)) in enumerate(PAPER_TABLE1, start=1):
-        paper = {"N": n, "E": e, "U": u}
+        paper = {"N": n * scale, "E": e * scale, "U": u * scale}
         eq8 = _nue(eq8_equivalent(alpha, beta, bias))
         phys = physical_equivalent(alpha, beta, bias)
         physical = _nue(phys) | {
@@ -126,6 +135,7 @@ def table1_rows(bias: float = PAPER_BIAS) -> list[dict]:
                 "row": number,
                 "alpha_deg": list(alpha),
                 "beta_deg": list(beta),
+                "bias": {"value": bias, "unit": unit, "sensor": sensor, "paper_scale": scale},
                 "paper": paper,
                 "eq8": eq8,
                 "physical": physical,
@@ -137,28 +147,43 @@ def table1_rows(bias: float = PAPER_BIAS) -> list[dict]:
 
 
 def format_table1(rows: list[dict]) -> str:
-    """Plain-text Table 1 with both models beside the paper's numbers."""
+    """Plain-text Table 1 with both models beside the paper's numbers, every
+    column in the unit of the bias and named for its sensor."""
+    b = rows[0]["bias"]
+    unit, (sensor, error) = b["unit"], SENSORS[b["unit"]]
+    # the paper's four decimals, for the bias it had: more for a smaller one
+    d = max(4, 4 - math.floor(math.log10(b["paper_scale"]))) if b["paper_scale"] > 0 else 4
+    w = d + 5
     head = (
-        f"{'row':>3} {'alpha (deg)':>12} {'beta (deg)':>12} | {'paper N/E':>9} {'U':>7} | "
-        f"{'Eq.8 N/E':>9} {'U':>7} {'dN':>8} {'dU':>8} | {'phys N/E':>9} {'U':>8} {'cond':>6} {'noise h/v':>11}"
+        f"{'row':>3} {'alpha (deg)':>12} {'beta (deg)':>12} | {'paper N/E':>{w}} {'U':>{w - 2}} | "
+        f"{'Eq.8 N/E':>{w}} {'U':>{w - 2}} {'dN':>{w - 1}} {'dU':>{w - 1}} | {'phys N/E':>{w}} {'U':>{w - 1}} "
+        f"{'cond':>6} {'noise h/v':>9}"
     )
+    paper_note = ("the paper's values (for 2 mGal accelerometer bias)" if b["paper_scale"] == 1.0 and unit == "mGal"
+                  else f"the paper's values (for 2 mGal accelerometer bias) rescaled by {b['paper_scale']:g} "
+                       f"to {b['value']:g} {unit}")
     lines = [
-        "Table 1 - equivalent error magnitudes (mGal) for 2 mGal bias on each accelerometer axis",
+        f"Table 1 - equivalent error magnitudes ({unit}) for {b['value']:g} {unit} {error} on each {sensor} axis; "
+        f"paper: {paper_note}",
         head,
         "-" * len(head),
     ]
+    def x(value: float, width: int = w, sign: str = "") -> str:
+        return f"{round(value, d) + 0.0:{sign}{width}.{d}f}"  # + 0.0: no '-0.0000'
+
     for r in rows:
         p, e, ph = r["paper"], r["eq8"], r["physical"]
         lines.append(
-            f"{r['row']:>3} {'/'.join(str(x) for x in r['alpha_deg']):>12} {'/'.join(str(x) for x in r['beta_deg']):>12} | "
-            f"{p['N']:9.4f} {p['U']:7.4f} | {e['N']:9.4f} {e['U']:7.4f} {e['N'] - p['N']:+8.4f} {e['U'] - p['U']:+8.4f} | "
-            f"{ph['N']:9.4f} {ph['U']:8.4f} {ph['condition_number']:6.2f} {ph['noise_horizontal']:5.2f}/{ph['noise_vertical']:<5.2f}"
+            f"{r['row']:>3} {'/'.join(str(v) for v in r['alpha_deg']):>12} {'/'.join(str(v) for v in r['beta_deg']):>12} | "
+            f"{x(p['N'])} {x(p['U'], w - 2)} | {x(e['N'])} {x(e['U'], w - 2)} {x(e['N'] - p['N'], w - 1, '+')} "
+            f"{x(e['U'] - p['U'], w - 1, '+')} | {x(ph['N'])} {x(ph['U'], w - 1)} {ph['condition_number']:6.2f} "
+            f"{ph['noise_horizontal']:5.2f}/{ph['noise_vertical']:.2f}"
         )
     lines += [
         "",
         "Eq.8: the paper's formula (x_s = C p, slips corrected) reproduces U for every row and N/E for row 7;",
         "rows 1-6 N/E do not follow from Eq. 8 (see docs/installation-analysis.md).",
-        "phys: sensors measure u_i . x and the firmware inverts M: equivalent bias M^-1 bias, condition",
+        f"phys: sensors measure u_i . x and the firmware inverts M: equivalent {error} M^-1 b, condition",
         "number of M and the noise amplification sqrt(diag(M^-1 M^-T)) horizontal/vertical.",
     ]
     return "\n".join(lines)

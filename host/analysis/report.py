@@ -40,7 +40,7 @@ def write_series(path: Path, series: dict[str, np.ndarray], metadata: dict | Non
     sidecar JSON with the frame and units; host/io)."""
     columns = [c for c in ERROR_COLUMNS if c.name in series]
     write_table(path.with_suffix(""), columns, {c.name: series[c.name] for c in columns},
-                resolution=SIL_RESOLUTION, metadata=metadata or {})
+                resolution=SIL_RESOLUTION, metadata=metadata or {"kind": "sil", "name": path.stem})
 
 
 def read_series(path: Path) -> dict[str, np.ndarray]:
@@ -67,44 +67,78 @@ def plot_fig2(series: dict[str, dict[str, np.ndarray]], path_velocity: Path, pat
         plt.close(fig)
 
 
+def _spans_decades(values, decades: float = 2.0) -> bool:
+    """Positive values whose largest is more than 10^decades times the smallest."""
+    v = np.asarray([x for x in values if np.isfinite(x) and x > 0], dtype=float)
+    return v.size > 1 and v.max() > 10.0**decades * v.min()
+
+
+BUDGET_DECADES = 6  # a log budget axis spans at most this many decades below its largest bar
+
+
 def plot_budget(budget: dict[str, list[dict]], path: Path, title: str) -> None:
-    """Bar chart of each error source's contribution (max horizontal position error), one panel per scheme."""
-    schemes = list(budget)
-    fig, axes = plt.subplots(len(schemes), 1, figsize=(9, 2.6 * len(schemes) + 0.8), squeeze=False)
+    """Bar chart of each error source's contribution (max horizontal position
+    error), one panel per scheme; a log axis when the sources span decades."""
+    schemes = [s for s in budget if budget[s]]
+    all_values = [r[k] for s in schemes for r in budget[s] for k in ("dP_h_max_nmi", "eq9_dP_h_max_nmi") if k in r]
+    log = _spans_decades(all_values)
+    # the axis starts a little below the smallest value, but no more than
+    # BUDGET_DECADES below the largest: a source that small is nothing here
+    largest = max(all_values, default=1.0)
+    floor = max(min((v for v in all_values if v > 0), default=largest) / 3, largest * 10.0**-BUDGET_DECADES) if log else 0.0
+    fig, axes = plt.subplots(len(schemes), 1, figsize=(9, 2.6 * len(schemes) + 0.8), squeeze=False, sharex=log)
     for ax, scheme in zip(axes[:, 0], schemes):
         rows = budget[scheme]
         names = [r["source"] for r in rows]
-        nonlinear = [r["dP_h_max_nmi"] for r in rows]
-        linear = [r.get("eq9_dP_h_max_nmi", np.nan) for r in rows]
+        nonlinear = np.array([r["dP_h_max_nmi"] for r in rows])
+        linear = np.array([r.get("eq9_dP_h_max_nmi", np.nan) for r in rows])
         y = np.arange(len(names))
-        ax.barh(y - 0.2, nonlinear, height=0.4, label="nonlinear run (source alone)")
-        ax.barh(y + 0.2, linear, height=0.4, label="error equations (Eq. 9)", alpha=0.7)
+        if log:  # bars from a floor below the smallest value, so every source shows
+            ax.barh(y - 0.2, np.maximum(nonlinear, floor) - floor, left=floor, height=0.4,
+                    label="nonlinear run (source alone)")
+            ax.barh(y + 0.2, np.maximum(np.nan_to_num(linear), floor) - floor, left=floor, height=0.4,
+                    label="error equations (Eq. 9)", alpha=0.7)
+            ax.set_xscale("log")
+            ax.set_xlim(left=floor)
+        else:
+            ax.barh(y - 0.2, nonlinear, height=0.4, label="nonlinear run (source alone)")
+            ax.barh(y + 0.2, linear, height=0.4, label="error equations (Eq. 9)", alpha=0.7)
         ax.set_yticks(y)
         ax.set_yticklabels(names, fontsize=8)
         ax.invert_yaxis()
         ax.set_title(scheme, fontsize=10)
-        ax.set_xlabel("max horizontal position error over 24 h (n mile)")
         ax.grid(True, axis="x", alpha=0.3)
-    axes[0, 0].legend(loc="lower right", fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
+    axes[-1, 0].set_xlabel("max horizontal position error over the run (n mile" +
+                           (f", log scale; below {floor:.0e} drawn at the axis)" if log else ")"))
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=2, fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.975))
+    fig.suptitle(title, y=0.995)
+    fig.tight_layout(rect=(0, 0, 1, 0.965))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
 def plot_model_comparison(pairs: dict[str, tuple[dict, dict]], path: Path) -> None:
-    """Position error of the nonlinear runs against the error-equation model."""
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
-    for name, (nonlinear, linear) in pairs.items():
-        for ax, key, direction in zip(axes, ("dPe_m", "dPn_m"), ("east", "north")):
-            line, = ax.plot(nonlinear["time_s"] / 3600, nonlinear[key] / NMI, linewidth=1.0, label=f"{name} (nonlinear)")
-            ax.plot(linear["time_s"] / 3600, linear[key] / NMI, "--", color=line.get_color(), linewidth=1.0,
+    """Position error of the nonlinear runs against the error-equation model,
+    and below them the residual (nonlinear - Eq. 9) on the nonlinear run's instants."""
+    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True,
+                             gridspec_kw={"height_ratios": (3, 3, 2, 2)})
+    for k, (name, (nonlinear, linear)) in enumerate(pairs.items()):
+        color = f"C{k % 10}"
+        t = nonlinear["time_s"]
+        for ax, res_ax, key, direction in zip(axes[:2], axes[2:], ("dPe_m", "dPn_m"), ("east", "north")):
+            ax.plot(t / 3600, nonlinear[key] / NMI, linewidth=1.0, color=color, label=f"{name} (nonlinear)")
+            ax.plot(linear["time_s"] / 3600, linear[key] / NMI, "--", color=color, linewidth=1.0,
                     label=f"{name} (Eq. 9)")
             ax.set_ylabel(f"{direction} position error (n mile)")
-            ax.grid(True, alpha=0.3)
+            residual = nonlinear[key] - np.interp(t, linear["time_s"], linear[key])
+            res_ax.plot(t / 3600, residual, linewidth=1.0, color=color, label=name)
+            res_ax.set_ylabel(f"{direction}: nonlinear - Eq. 9 (m)")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
     axes[0].legend(loc="best", fontsize=7, ncol=2)
-    axes[1].set_xlabel("time (h)")
-    fig.suptitle("Nonlinear SIL runs (solid) against the linear error equations (dashed)")
+    axes[-1].set_xlabel("time (h)")
+    fig.suptitle("Nonlinear SIL runs (solid) against the linear error equations (dashed), and their residual")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -178,6 +212,9 @@ def _table2_section(summary: list[dict], primary: tuple[str, str], setup) -> lis
         f"{summary[0]['monte_carlo']['runs']} noise seeds.",
         "",
     ]
+    caveat = duration_caveat(setup.duration_s)
+    if caveat:
+        lines += [f"**Not comparable with the paper's column:** {caveat}.", ""]
     rows = []
     for e in summary:
         mc = e["monte_carlo"]
@@ -260,12 +297,58 @@ def _error_model_section(agree: list[dict], noise: list[tuple[str, dict]]) -> li
     return lines
 
 
+def duration_caveat(duration_s: float, paper_s: float = 24 * 3600.0) -> str | None:
+    """Why a run of another length than the paper's is not comparable with it, or None."""
+    if abs(duration_s - paper_s) <= 1e-6 * paper_s:
+        return None
+    return (f"a {duration_s / 3600:g} h run: its maxima are not comparable with the paper's {paper_s / 3600:g} h "
+            "values (the errors of a rotating INS grow over the Schuler and earth periods; run `rins experiment` "
+            "without --duration for the paper's case)")
+
+
+def _max_position_nmi(entry: dict) -> float:
+    return max(entry["dPe_max_nmi"], entry["dPn_max_nmi"])
+
+
+def verdict(summary: list[dict], duration_s: float) -> str:
+    """The answer in one sentence: does a non-orthogonal installation beat the
+    orthogonal one on the max position error, with the paper's sensor model
+    and with the physical one (each with non-orthogonal gyros), beside what
+    the paper's Table 2 says."""
+    ortho = next(e for e in summary if e["key"] == "orthogonal")
+    others = [e for e in summary if e is not ortho]
+    parts = []
+    for model, reading in (("paper", "the paper's sensor model (Eq. 5)"), ("physical", "the physical sensor model")):
+        def value(e: dict) -> float:
+            v = next(v for v in e["variants"] if v["model"] == model and v["gyros"] == "non-orthogonal")
+            return _max_position_nmi(v)
+
+        base = value(ortho)
+        better = [e for e in others if value(e) < base]
+        best = min(others, key=value)
+        names = [e["scheme"] for e in better]
+        share = ("every non-orthogonal scheme beats" if len(better) == len(others) else
+                 "no non-orthogonal scheme beats" if not better else
+                 f"only {' and '.join(names) if len(names) < 3 else ', '.join(names)} beat{'s' if len(names) == 1 else ''}")
+        parts.append(f"with {reading} {share} the orthogonal one (max position error "
+                     f"{min(value(e) for e in others):.3g} to {max(value(e) for e in others):.3g} n mile against "
+                     f"{base:.3g}; best {best['scheme']})")
+    paper_base = _max_position_nmi(ortho["paper"])
+    paper_better = sum(_max_position_nmi(e["paper"]) < paper_base for e in others)
+    paper = ("all three" if paper_better == len(others) else f"{paper_better} of {len(others)}")
+    caveat = duration_caveat(duration_s)
+    return (f"**Verdict** (over {duration_s / 3600:g} h, non-orthogonal gyros): " + "; ".join(parts)
+            + f".  The paper's Table 2: {paper} beat the orthogonal scheme."
+            + (f"  {caveat[0].upper() + caveat[1:]}." if caveat else ""))
+
+
 def experiment_report(setup, primary: tuple[str, str], summary: list[dict], budgets: dict, agree: list[dict],
                       noise: list[tuple[str, dict]], wall_s: float, runs: int) -> str:
     """report.md of the 24 h experiment.  setup: the scenario of the primary
     variant (its values make the set-up text); summary, budgets, agree: the
     experiment's tables; noise: (case, 1-sigma at the end) of the Eq. 9 model."""
     lines = ["# Non-orthogonal single-axis rotating SINS: the paper's experiment, reproduced", ""]
+    lines += [verdict(summary, setup.duration_s), ""]
     lines += _setup_paragraph(setup, wall_s, runs)
     lines += _table2_section(summary, primary, setup)
     lines += _readings_section(summary)
@@ -274,6 +357,7 @@ def experiment_report(setup, primary: tuple[str, str], summary: list[dict], budg
     lines += ["## Files", "",
               "- `table2.json` — the table above (one object per scheme, with the paper's values and every variant)",
               "- `budget.json`, `error_model.json` — the budget and the model comparison",
-              "- `series/*.csv` — error time series of every variant (every 10 s; ENU; m, m/s, arcmin)",
+              "- `series/*.csv` — error time series of every variant (every 10 s; ENU; m, m/s, arcmin; the sidecar "
+              "`*.json` beside each says what the columns are, docs/outputs.md)",
               "- `fig2_*.png`, `physical_*.png`, `budget.png`, `error_model.png` — the plots", ""]
     return "\n".join(lines)

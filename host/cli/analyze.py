@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from .common import EXIT_OK, CliError, add_command, number
+from .common import EXIT_OK, CliError, add_command, number, progress_bar
 
 FINITE = number(-float("inf"), float("inf"), "a finite number of degrees")
 MODELS = ("eq8", "physical")
@@ -38,6 +38,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     z.add_argument("--seed", type=number(0, 2**32 - 1, "an integer in [0, 2^32 - 1]", integer=True), default=1)
     z.add_argument("--bias", default="2 mGal")
     z.add_argument("--format", choices=("text", "json"), default="text")
+    z.add_argument("--no-progress", action="store_true")
 
 
 def bias_value(text: str) -> tuple[float, str]:
@@ -54,11 +55,11 @@ def bias_value(text: str) -> tuple[float, str]:
 
 
 def run_table1(args: argparse.Namespace) -> int:
-    bias, _ = bias_value(args.bias)
+    bias, unit = bias_value(args.bias)
 
     from ..analysis import installation
 
-    rows = installation.table1_rows(bias)
+    rows = installation.table1_rows(bias, unit)
     print(json.dumps(rows, indent=2) if args.format == "json" else installation.format_table1(rows))
     return EXIT_OK
 
@@ -116,15 +117,25 @@ def run_optimise(args: argparse.Namespace) -> int:
 
     from ..analysis import design
 
-    found = design.optimise(args.objective, bias, args.model, args.cond_max, args.top, args.seed)
+    runs = args.top + 2
+    with progress_bar(runs, f"optimise {args.objective}", "run", args.no_progress) as bar:
+        found = design.optimise(args.objective, bias, args.model, args.cond_max, args.top, args.seed, runs,
+                                progress=lambda k: bar.update(1))
     if args.format == "json":
         print(json.dumps([o.__dict__ for o in found], indent=2))
         return EXIT_OK
     print(f"best installations for objective '{args.objective}' ({args.model} model, {bias:g} {unit} per axis, "
-          f"condition number <= {args.cond_max:g}):")
+          f"condition number <= {args.cond_max:g}); {len(found)} distinct design(s) from {runs} runs "
+          "(designs equal up to axis order, a common azimuth, mirror images are one; docs/installation-analysis.md):")
     for i, o in enumerate(found, start=1):
         r = o.responses
+        bounds = [b for b, on in (("on the condition bound", o.on_condition_bound),
+                                  ("an axis along the rotation axis", o.on_alpha_bound)) if on]
         print(f"  {i}. alpha = {', '.join(f'{x:8.3f}' for x in o.alpha_deg)} deg  "
-              f"beta = {', '.join(f'{x:8.3f}' for x in o.beta_deg)} deg  "
-              f"N/E {r['N']:.4f}  U {r['U']:+.4f} {unit}  cond {r['cond']:.2f}")
+              f"beta = {', '.join(f'{x:8.3f}' for x in o.beta_deg)} deg")
+        print(f"     N/E {r['N']:.4f}  U {r['U']:+.4f} {unit}  cond {r['cond']:.2f}  noise amplification "
+              f"{r['noise']:.2f} horizontal / {r['noise_vertical']:.2f} vertical; found by {o.copies} of {runs} runs"
+              + (f"; {', '.join(bounds)}" if bounds else ""))
+    if any(o.on_condition_bound for o in found):
+        print("  (on the bound: the objective would improve past --cond-max; the noise amplification is the price)")
     return EXIT_OK

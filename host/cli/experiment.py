@@ -48,7 +48,10 @@ def run(args: argparse.Namespace) -> int:
     if args.json == STDOUT:
         print(json.dumps(summary, indent=2))
     keys = experiment.TABLE_KEYS
-    print(f"\n{'scheme':26s} {'dVe m/s':>8} {'dVn m/s':>8} {'dPe nmi':>8} {'dPn nmi':>8}   paper: dVe  dVn  dPe  dPn")
+    caveat = experiment.comparability_note(exp)
+    if caveat:
+        print(f"\nnote: {caveat}")
+    print(f"\n{'scheme':26s} {'dVe m/s':>8} {'dVn m/s':>8} {'dPe nmi':>8} {'dPn nmi':>8}   paper (24 h): dVe  dVn  dPe  dPn")
     for e in summary:
         p = e["paper"]
         print(f"{e['scheme']:26s} " + " ".join(f"{e[k]:8.2f}" for k in keys) + "   " +

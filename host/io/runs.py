@@ -127,11 +127,13 @@ def load_run(path: Path) -> Run:
     return Run(info.get("name", path.name), info.get("kind", "run"), table, info)
 
 
+REQUIRED_ERRORS = ("time_s", "dPe_m", "dPn_m")  # the rest is plotted when there
+
+
 def _require_errors(table: Table, path: Path) -> None:
-    missing = [c.name for c in ERROR_COLUMNS if c.name not in table and c.name != "heading_error_arcmin"]
+    missing = [c for c in REQUIRED_ERRORS if c not in table]
     if missing:
-        raise RunError(f"{path}: not an error table: no column {', '.join(missing[:3])}"
-                       f"{' ...' if len(missing) > 3 else ''}")
+        raise RunError(f"{path}: not an error table: no column {', '.join(missing)}")
 
 
 def _legacy_hil_run(path: Path) -> Run:
