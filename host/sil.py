@@ -74,7 +74,7 @@ def nav_config(scenario: Scenario, initial_encoder_rad: float) -> core.NavConfig
         cfg.velocity_enu_mps[0] = t.speed_mps * math.sin(t.course_rad)
         cfg.velocity_enu_mps[1] = t.speed_mps * math.cos(t.course_rad)
         cfg.velocity_enu_mps[2] = t.heave_amplitude_m * 2 * math.pi / t.heave_period_s
-    elif s.trajectory.kind == "moored":
+    elif s.trajectory.kind in ("moored", "motion"):
         v0 = make_trajectory(s.initial, s.trajectory, s.duration_s).state(0.0).velocity_enu
         for k in range(3):
             cfg.velocity_enu_mps[k] = float(v0[k])

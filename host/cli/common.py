@@ -134,6 +134,10 @@ def load_scenario(path: Path, duration: str | None = None):
         raise CliError(str(exc)) from None
     if duration is not None:
         s = replace(s, duration_s=parse_duration(duration, s.rate_hz))
+        try:
+            sc.check_duration(s, f"--duration {duration}")
+        except sc.ScenarioError as exc:
+            raise CliError(str(exc)) from None
     return s
 
 

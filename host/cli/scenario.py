@@ -26,7 +26,10 @@ def run_check(args: argparse.Namespace) -> int:
             print(exc.line("rins scenario check"), file=sys.stderr)
             status = EXIT_USAGE
             continue
-        print(f"{f}: ok — '{s.name}', {s.duration_s / 3600:g} h at {s.rate_hz:g} Hz, {s.trajectory.kind}, "
+        kind = s.trajectory.kind
+        if kind == "motion":
+            kind += f" ({s.trajectory.motion_file}, {len(s.trajectory.segments)} segments)"
+        print(f"{f}: ok — '{s.name}', {s.duration_s / 3600:g} h at {s.rate_hz:g} Hz, {kind}, "
               f"turntable {s.turntable.scheme}, gyro {'orthogonal' if s.gyro.orthogonal else 'non-orthogonal'} "
               f"({s.gyro.model}), accel {'orthogonal' if s.accel.orthogonal else 'non-orthogonal'} ({s.accel.model})")
     return status

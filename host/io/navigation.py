@@ -69,8 +69,8 @@ def navigation_table(time_s, s: NavStates) -> dict[str, np.ndarray]:
         "lat_deg": np.asarray(s.latitude_rad) / DEG, "lon_deg": np.asarray(s.longitude_rad) / DEG,
         "height_m": np.asarray(s.height_m, dtype=float),
         "ve_mps": v[:, 0], "vn_mps": v[:, 1], "vu_mps": v[:, 2],
-        "roll_deg": np.asarray(s.roll_rad) / DEG, "pitch_deg": np.asarray(s.pitch_rad) / DEG,
-        "yaw_deg": np.asarray(s.yaw_rad) / DEG,
+        "roll_deg": wrap_pi(s.roll_rad) / DEG, "pitch_deg": np.asarray(s.pitch_rad) / DEG,
+        "yaw_deg": wrap_pi(s.yaw_rad) / DEG,
     }
 
 

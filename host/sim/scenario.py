@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -39,11 +39,12 @@ class InitialState:
 @dataclass(frozen=True)
 class TrajectoryConfig:
     """Truth motion of the vehicle: at rest, a ship under way (constant
-    speed and course, sinusoidal roll, pitch, yaw and heave), or a ship at
-    anchor (sinusoidal surge, sway, heave, roll, pitch, yaw; no transit)."""
+    speed and course, sinusoidal roll, pitch, yaw and heave), a ship at
+    anchor (sinusoidal surge, sway, heave, roll, pitch, yaw; no transit), or
+    the segments of a motion-definition file."""
 
-    kind: str = "stationary"  # stationary | ship | moored
-    speed_mps: float = 0.0
+    kind: str = "stationary"  # stationary | ship | moored | motion
+    speed_mps: float = 0.0  # ship: speed over ground; motion: the initial speed
     course_rad: float = 0.0
     roll_amplitude_rad: float = 0.0
     roll_period_s: float = 10.0
@@ -57,6 +58,8 @@ class TrajectoryConfig:
     surge_period_s: float = 12.0
     sway_amplitude_m: float = 0.0  # moored: across it, positive to starboard
     sway_period_s: float = 10.0
+    motion_file: str = ""  # motion: the motion-definition file (host/sim/motion.py), relative to the scenario
+    segments: tuple = ()  # motion: its segments (motion.MotionSegment), read at load
 
 
 @dataclass(frozen=True)
@@ -279,6 +282,8 @@ class CalibrationRef:
 class Misalignment:
     """One angle for all six off-diagonal entries of dC, or a 3x3 list with a zero diagonal."""
 
+    dimension = "angle"  # (a class attribute, not a field)
+
     def describe(self) -> str:
         return "an angle in [-0.1, 0.1] rad for all six off-diagonal entries, or a 3x3 list with zeros on the diagonal"
 
@@ -322,7 +327,7 @@ SCHEMA: dict[str, Any] = {
         "yaw": Quantity("angle", -360 * DEG, 360 * DEG, "deg"),
     },
     "trajectory": {
-        "kind": Choice(("stationary", "ship", "moored")),
+        "kind": Choice(("stationary", "ship", "moored", "motion")),
         "speed": Quantity("speed", 0.0, 30 * units.NMI / 3600.0, "kn"),
         "course": Quantity("angle", -360 * DEG, 360 * DEG, "deg"),
         "roll_amplitude": Quantity("angle", 0.0, 30 * DEG, "deg"),
@@ -337,6 +342,7 @@ SCHEMA: dict[str, Any] = {
         "surge_period": Quantity("time", 1.0, 600.0, "s"),
         "sway_amplitude": Quantity("length", 0.0, 20.0, "m"),
         "sway_period": Quantity("time", 1.0, 600.0, "s"),
+        "motion_file": Text(),
     },
     "turntable": {
         "scheme": Choice(("none", "continuous", "reversing", "positions")),
@@ -522,75 +528,34 @@ def _merged_raw(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, tuple[Any,
     return flat
 
 
+# A dataclass field is named after its key, with the SI unit of the key's
+# dimension as a suffix when the plain name is not a field (rate ->
+# rate_rad_s, coarse_time -> coarse_time_s): the field map is derived from
+# the schema, checked at import against the dataclasses.
+_FIELD_SUFFIX = {"angle": "_rad", "time": "_s", "length": "_m", "speed": "_mps", "rate": "_rad_s",
+                 "angular_acceleration": "_rad_s2", "frequency": "_hz"}
+
+
+def _field_map(section: str, cls) -> dict[str, str]:
+    names = {f.name for f in fields(cls)}
+    out = {}
+    for key, spec in SCHEMA[section].items():
+        name = key if key in names else key + _FIELD_SUFFIX.get(getattr(spec, "dimension", ""), "")
+        if name not in names:
+            raise AssertionError(f"schema key [{section}] {key} has no field in {cls.__name__} (looked for {name})")
+        out[key] = name
+    return out
+
+
 _SECTION_FIELDS = {
-    "initial": {k: f"{k}_rad" if k not in ("height",) else "height_m" for k in SCHEMA["initial"]},
-    "trajectory": {
-        "kind": "kind",
-        "speed": "speed_mps",
-        "course": "course_rad",
-        "roll_amplitude": "roll_amplitude_rad",
-        "roll_period": "roll_period_s",
-        "pitch_amplitude": "pitch_amplitude_rad",
-        "pitch_period": "pitch_period_s",
-        "yaw_amplitude": "yaw_amplitude_rad",
-        "yaw_period": "yaw_period_s",
-        "heave_amplitude": "heave_amplitude_m",
-        "heave_period": "heave_period_s",
-        "surge_amplitude": "surge_amplitude_m",
-        "surge_period": "surge_period_s",
-        "sway_amplitude": "sway_amplitude_m",
-        "sway_period": "sway_period_s",
-    },
-    "turntable": {
-        "scheme": "scheme",
-        "rate": "rate_rad_s",
-        "acceleration": "acceleration_rad_s2",
-        "turns_per_reversal": "turns_per_reversal",
-        "positions": "positions_rad",
-        "dwell": "dwell_s",
-        "encoder_bias": "encoder_bias_rad",
-        "encoder_noise": "encoder_noise_rad",
-        "encoder_resolution": "encoder_resolution_rad",
-        "encoder_delay": "encoder_delay_s",
-    },
-    "triad": {
-        "alpha": "alpha_rad",
-        "beta": "beta_rad",
-        "model": "model",
-        "bias": "bias",
-        "scale_factor": "scale_factor",
-        "misalignment": "misalignment_rad",
-        "noise": "noise",
-        "random_walk": "random_walk",
-        "bias_instability": "bias_instability",
-        "correlation_time": "correlation_time_s",
-        "lsb": "lsb",
-    },
-    "navigation": {"vertical": "vertical", "calibration": "calibration", "output_rate": "output_rate_hz"},
-    "alignment": {
-        "mode": "mode",
-        "coarse_time": "coarse_time_s",
-        "fine_time": "fine_time_s",
-        "fine_min_time": "fine_min_time_s",
-        "heading_sigma_threshold": "heading_sigma_threshold_rad",
-        "tilt_sigma_threshold": "tilt_sigma_threshold_rad",
-        "after": "after",
-        "filter_period": "filter_period_s",
-        "measurement_period": "measurement_period_s",
-        "measurements": "measurements",
-        "velocity_sigma": "velocity_sigma_mps",
-        "displacement_sigma": "displacement_sigma_m",
-        "initial_tilt_sigma": "initial_tilt_sigma_rad",
-        "initial_heading_sigma": "initial_heading_sigma_rad",
-        "gyro_random_walk": "gyro_random_walk",
-        "accel_random_walk": "accel_random_walk",
-        "gyro_bias_sigma": "gyro_bias_sigma",
-        "accel_bias_sigma": "accel_bias_sigma",
-        "gyro_bias_instability": "gyro_bias_instability",
-        "accel_bias_instability": "accel_bias_instability",
-        "correlation_time": "correlation_time_s",
-    },
+    "initial": _field_map("initial", InitialState),
+    "trajectory": _field_map("trajectory", TrajectoryConfig),
+    "turntable": _field_map("turntable", TurntableConfig),
+    "triad": _field_map("gyro", TriadConfig),
+    "navigation": _field_map("navigation", NavigationConfig),
+    "alignment": _field_map("alignment", AlignmentConfig),
 }
+assert _field_map("accel", TriadConfig) == _SECTION_FIELDS["triad"]
 
 
 def load(path: str | Path) -> Scenario:
@@ -620,8 +585,21 @@ def load(path: str | Path) -> Scenario:
                    if values["alignment"] else None),
     )
     scenario = _with_calibration_file(scenario, flat)
+    scenario = _with_motion_file(scenario, flat)
     _check_consistency(scenario, path, flat)
     return scenario
+
+
+def _with_motion_file(s: Scenario, flat: dict[str, tuple[Any, str]]) -> Scenario:
+    """Reads the segments of `trajectory.motion_file`, relative to the file that names it."""
+    if s.trajectory.kind != "motion" or "trajectory.motion_file" not in flat:
+        return s
+    from .motion import read_motion_file  # local: the file format lives with the motion
+
+    origin = flat["trajectory.motion_file"][1]
+    segments = read_motion_file(Path(origin).parent / s.trajectory.motion_file, s.step_s, s.initial.pitch_rad,
+                                s.trajectory.speed_mps)
+    return replace(s, trajectory=replace(s.trajectory, segments=segments))
 
 
 def _with_calibration_file(s: Scenario, flat: dict[str, tuple[Any, str]]) -> Scenario:
@@ -685,20 +663,46 @@ def _check_consistency(s: Scenario, path: Path, flat: dict[str, tuple[Any, str]]
         _check_alignment(s, origin)
 
 
+_OSCILLATION = ("roll_amplitude", "roll_period", "pitch_amplitude", "pitch_period", "yaw_amplitude", "yaw_period",
+                "heave_amplitude", "heave_period")
+# The trajectory keys that belong to some kinds only (any other key applies to every kind).
 _KIND_KEYS = {
-    "ship": ("speed", "course"),
-    "moored": ("surge_amplitude", "surge_period", "sway_amplitude", "sway_period"),
+    "speed": ("ship", "motion"),
+    "course": ("ship",),
+    **{k: ("moored",) for k in ("surge_amplitude", "surge_period", "sway_amplitude", "sway_period")},
+    **{k: ("ship", "moored") for k in _OSCILLATION},
+    "motion_file": ("motion",),
 }
 
 
 def _check_trajectory_keys(s: Scenario, flat: dict[str, tuple[Any, str]], origin) -> None:
     """Keys that belong to one trajectory kind are an error with another."""
-    for kind, keys in _KIND_KEYS.items():
-        for key in keys:
-            dotted = f"trajectory.{key}"
-            if dotted in flat and s.trajectory.kind != kind:
-                raise ScenarioError(origin(dotted), dotted,
-                                    f"applies to kind = '{kind}' only (this trajectory is '{s.trajectory.kind}')")
+    for key, kinds in _KIND_KEYS.items():
+        dotted = f"trajectory.{key}"
+        if dotted in flat and s.trajectory.kind not in kinds:
+            raise ScenarioError(origin(dotted), dotted,
+                                f"applies to kind = {' or '.join(repr(k) for k in kinds)} only "
+                                f"(this trajectory is '{s.trajectory.kind}')")
+    if s.trajectory.kind == "motion":
+        if not s.trajectory.motion_file:
+            raise ScenarioError(origin("trajectory.kind"), "trajectory.motion_file",
+                                "kind = 'motion' needs a motion file, e.g. motion_file = \"turns.csv\" "
+                                "(relative to the scenario file; docs/outputs.md)")
+        check_duration(s, origin("duration"))
+
+
+def check_duration(s: Scenario, where: str | None = None) -> None:
+    """The run fits its trajectory (a motion file's segments cover it);
+    ScenarioError otherwise.  Called again when --duration replaces the
+    scenario's duration."""
+    if s.trajectory.kind != "motion":
+        return
+    from .motion import total_duration_s
+
+    covered = total_duration_s(s.trajectory.segments)
+    if s.duration_s > covered + 1e-9:
+        raise ScenarioError(where or s.path, "duration", f"{s.duration_s:g} s runs past the motion file's "
+                            f"{covered:g} s ({s.trajectory.motion_file}): add segments or shorten the run")
 
 
 def _whole_multiple(period: float, unit: float) -> bool:

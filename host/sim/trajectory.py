@@ -6,13 +6,16 @@ derivative, the vehicle attitude C_b_n and the body rate omega_nb_b, all
 analytic (or integrated to round-off), so that the IMU's ideal increments
 can be made from them at a higher accuracy than any sensor error modelled.
 
-Three kinds:
+Four kinds:
   stationary  at rest at the initial position and attitude (the paper's case);
   ship        constant speed over ground and course, with sinusoidal roll,
               pitch, yaw (about the initial attitude) and heave;
   moored      a ship at anchor: no transit, sinusoidal surge (along the mean
               heading), sway (across it) and heave about the initial position,
-              and sinusoidal roll, pitch, yaw about the initial attitude.
+              and sinusoidal roll, pitch, yaw about the initial attitude;
+  motion      the segments of a motion-definition file (host/sim/motion.py):
+              constant Euler-angle rates and acceleration along the forward
+              axis in each, exact within a segment.
 """
 
 from __future__ import annotations
@@ -163,6 +166,11 @@ def _oscillating_attitude(initial: InitialState, c: TrajectoryConfig, t: np.ndar
     droll = c.roll_amplitude_rad * w_roll * np.cos(w_roll * t)
     dpitch = c.pitch_amplitude_rad * w_pitch * np.cos(w_pitch * t)
     dyaw = c.yaw_amplitude_rad * w_yaw * np.cos(w_yaw * t)
+    return _euler_attitude(roll, pitch, yaw, droll, dpitch, dyaw)
+
+
+def _euler_attitude(roll, pitch, yaw, droll, dpitch, dyaw) -> dict:
+    """Attitude matrix and body rate (exact) from Euler angles and their rates."""
     # Body rate from Euler-angle rates (z-y-x), in FRD, then to RFU.
     sr, cr, sp, cp = np.sin(roll), np.cos(roll), np.sin(pitch), np.cos(pitch)
     w_x = droll - dyaw * sp
@@ -235,6 +243,118 @@ class MooredTrajectory(Trajectory):
                           acceleration_enu=acceleration, **_oscillating_attitude(i, c, t))
 
 
+class MotionTrajectory(Trajectory):
+    """The segments of a motion-definition file (host/sim/motion.py): in each,
+    the Euler angles and the speed along the forward axis are linear in time,
+
+        yaw = yaw_k + r_yaw tau, pitch = pitch_k + r_pitch tau, roll = roll_k + r_roll tau,
+        s = s_k + a tau,   v_n = s u,   u = (cos pitch sin yaw, cos pitch cos yaw, sin pitch),
+
+    so the attitude, the body rate (from the Euler rates), the velocity and
+    its derivative dv/dt = a u + s (du/dyaw r_yaw + du/dpitch r_pitch) are
+    exact at any t.  Position follows from the exact velocity as in
+    ShipTrajectory: latitude, longitude and height integrated by RK4 on a grid
+    that has every segment boundary as a node (no kink inside an interval)
+    and at most 1 s or 0.2 rad of turn apart, cubic Hermite with the exact
+    rates in between (well below a millimetre)."""
+
+    MAX_GRID_S = 1.0
+    MAX_GRID_TURN_RAD = 0.2
+
+    def __init__(self, initial: InitialState, config: TrajectoryConfig, duration_s: float):
+        if not config.segments:
+            raise ValueError("a motion trajectory needs its segments (trajectory.motion_file)")
+        self.initial = initial
+        seg = config.segments
+        n = len(seg)
+        self._start = np.zeros(n)
+        self._y0, self._p0, self._r0, self._s0 = (np.zeros(n) for _ in range(4))
+        self._rates = np.array([[x.yaw_rate_rad_s, x.pitch_rate_rad_s, x.roll_rate_rad_s, x.accel_mps2] for x in seg])
+        t, y, p, r, v = 0.0, initial.yaw_rad, initial.pitch_rad, initial.roll_rad, config.speed_mps
+        for k, x in enumerate(seg):
+            self._start[k], self._y0[k], self._p0[k], self._r0[k], self._s0[k] = t, y, p, r, v
+            d = x.duration_s
+            t, y, p, r, v = t + d, y + x.yaw_rate_rad_s * d, p + x.pitch_rate_rad_s * d, r + x.roll_rate_rad_s * d, \
+                v + x.accel_mps2 * d
+        self.end_s = t
+        self._grid_t = self._grid(max(duration_s, 0.0))
+        self._grid_pos = self._integrate(self._grid_t)
+        self._grid_rates = self._position_rates(self._grid_t, self._grid_pos)
+
+    def _segment(self, t: np.ndarray) -> np.ndarray:
+        """The index of the segment each t falls in (the last one beyond the end)."""
+        return np.clip(np.searchsorted(self._start, t, side="right") - 1, 0, len(self._start) - 1)
+
+    def _kinematics(self, t):
+        t = np.asarray(t, dtype=float)
+        k = self._segment(t)
+        tau = t - self._start[k]
+        r_yaw, r_pitch, r_roll, accel = (self._rates[k, j] for j in range(4))
+        yaw = self._y0[k] + r_yaw * tau
+        pitch = self._p0[k] + r_pitch * tau
+        roll = self._r0[k] + r_roll * tau
+        speed = self._s0[k] + accel * tau
+        cy, sy, cp, sp = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch)
+        u = np.stack([cp * sy, cp * cy, sp], axis=-1)
+        du_dyaw = np.stack([cp * cy, -cp * sy, np.zeros_like(sp)], axis=-1)
+        du_dpitch = np.stack([-sp * sy, -sp * cy, cp], axis=-1)
+        velocity = speed[..., None] * u
+        acceleration = accel[..., None] * u + speed[..., None] * (du_dyaw * r_yaw[..., None] + du_dpitch * r_pitch[..., None])
+        return velocity, acceleration, (roll, pitch, yaw, r_roll, r_pitch, r_yaw)
+
+    def _grid(self, duration_s: float) -> np.ndarray:
+        nodes = [np.asarray([0.0])]
+        ends = np.append(self._start[1:], max(self.end_s, duration_s) + 2 * self.MAX_GRID_S)
+        for k, (a, b) in enumerate(zip(self._start, ends)):
+            turn = float(np.max(np.abs(self._rates[k, :3])))
+            h = min(self.MAX_GRID_S, self.MAX_GRID_TURN_RAD / turn) if turn > 0 else self.MAX_GRID_S
+            m = max(1, int(np.ceil((b - a) / h)))
+            nodes.append(a + (b - a) * np.arange(1, m + 1) / m)
+        return np.concatenate(nodes)
+
+    def _position_rates(self, t, pos, velocity=None):
+        """d(lat, lon, h)/dt at times t for positions pos (..., 3) from the exact velocity."""
+        v = self._kinematics(t)[0] if velocity is None else velocity
+        lat, h = pos[..., 0], pos[..., 2]
+        return np.stack([v[..., 1] / (earth.radius_meridian(lat) + h),
+                         v[..., 0] / ((earth.radius_prime_vertical(lat) + h) * np.cos(lat)), v[..., 2]], axis=-1)
+
+    def _integrate(self, grid_t):
+        # The velocity is a function of time alone: at the nodes and the
+        # midpoints once, vectorised; the loop only turns it into lat, lon, h rates.
+        v_node = self._kinematics(grid_t)[0]
+        v_mid = self._kinematics(0.5 * (grid_t[:-1] + grid_t[1:]))[0]
+        pos = np.empty((grid_t.size, 3))
+        pos[0] = (self.initial.latitude_rad, self.initial.longitude_rad, self.initial.height_m)
+        for i in range(grid_t.size - 1):  # ~1e5 nodes a day, a second or two
+            dt = grid_t[i + 1] - grid_t[i]
+            y = pos[i]
+            k1 = self._position_rates(None, y, v_node[i])
+            k2 = self._position_rates(None, y + dt / 2 * k1, v_mid[i])
+            k3 = self._position_rates(None, y + dt / 2 * k2, v_mid[i])
+            k4 = self._position_rates(None, y + dt * k3, v_node[i + 1])
+            pos[i + 1] = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return pos
+
+    def _hermite(self, t):
+        g = self._grid_t
+        i = np.clip(np.searchsorted(g, t, side="right") - 1, 0, g.size - 2)
+        h = g[i + 1] - g[i]
+        x = ((t - g[i]) / h)[..., None]
+        h00, h10, h01, h11 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x, -2 * x**3 + 3 * x**2, x**3 - x**2
+        hh = h[..., None]
+        return (h00 * self._grid_pos[i] + h10 * hh * self._grid_rates[i] + h01 * self._grid_pos[i + 1]
+                + h11 * hh * self._grid_rates[i + 1])
+
+    def state(self, t) -> TruthState:
+        t = np.asarray(t, dtype=float)
+        velocity, acceleration, (roll, pitch, yaw, r_roll, r_pitch, r_yaw) = self._kinematics(t)
+        pos = self._hermite(t)
+        return TruthState(latitude_rad=pos[..., 0], longitude_rad=pos[..., 1], height_m=pos[..., 2],
+                          velocity_enu=velocity, acceleration_enu=acceleration,
+                          **_euler_attitude(roll, pitch, yaw, r_roll, r_pitch, r_yaw))
+
+
 def make_trajectory(initial: InitialState, config: TrajectoryConfig, duration_s: float) -> Trajectory:
     if config.kind == "stationary":
         return StationaryTrajectory(initial)
@@ -242,4 +362,6 @@ def make_trajectory(initial: InitialState, config: TrajectoryConfig, duration_s:
         return ShipTrajectory(initial, config, duration_s)
     if config.kind == "moored":
         return MooredTrajectory(initial, config)
+    if config.kind == "motion":
+        return MotionTrajectory(initial, config, duration_s)
     raise ValueError(f"unknown trajectory kind {config.kind!r}")

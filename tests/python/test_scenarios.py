@@ -76,7 +76,7 @@ def _write(tmp_path: Path, text: str, name: str = "case.toml") -> Path:
         ('[trajectory]\nkind = "ship"\nspeed = "10 kn"\n[alignment]\nmode = "self-align"\n', "alignment.mode", "no net motion"),
         ('duration = "1 min"\n[alignment]\ncoarse_time = "2 min"\n', "duration", "shorter than the coarse alignment"),
         ('[trajectory]\nsurge_amplitude = "1 m"\n', "trajectory.surge_amplitude", "applies to kind = 'moored' only"),
-        ('[trajectory]\nkind = "moored"\nspeed = "3 kn"\n', "trajectory.speed", "applies to kind = 'ship' only"),
+        ('[trajectory]\nkind = "moored"\nspeed = "3 kn"\n', "trajectory.speed", "applies to kind = 'ship' or 'motion' only"),
         ('[trajectory]\nkind = "moored"\nsway_amplitude = "25 m"\n', "trajectory.sway_amplitude", "[0, 20] m"),
     ],
 )
