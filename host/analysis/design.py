@@ -132,13 +132,19 @@ def orthogonal_experiment(bias: float = 2.0, model: str = "eq8") -> OrthogonalEx
 def influence_order(ranges: dict[str, float]) -> str:
     """'alpha1 = alpha2 > beta1': factors by range, equal ranges (within
     TIE_RELATIVE of the largest) joined by '=' instead of ordered by round-off."""
-    order = sorted(ranges, key=lambda f: -np.nan_to_num(ranges[f], nan=-1.0))
+    def value(f: str) -> float:
+        return float(np.nan_to_num(ranges[f], nan=-1.0))
+
+    order = sorted(ranges, key=lambda f: -value(f))
     scale = max((abs(r) for r in ranges.values() if np.isfinite(r)), default=1.0) or 1.0
-    text = order[0]
-    for prev, f in zip(order, order[1:]):
-        same = abs(np.nan_to_num(ranges[prev]) - np.nan_to_num(ranges[f])) <= TIE_RELATIVE * scale
-        text += (" = " if same else " > ") + f
-    return text
+    groups: list[list[str]] = [[order[0]]]
+    for f in order[1:]:
+        if abs(value(groups[-1][0]) - value(f)) <= TIE_RELATIVE * scale:
+            groups[-1].append(f)
+        else:
+            groups.append([f])
+    names = list(ranges)
+    return " > ".join(" = ".join(sorted(g, key=names.index)) for g in groups)
 
 
 def _cond_text(kappa: float) -> str:

@@ -36,11 +36,12 @@ def run(args: argparse.Namespace) -> int:
                        "replay through the core without --firmware")
     s = load_scenario(args.scenario, args.duration)
 
-    from ..io.imu_log import LogError, open_imu_log
+    from ..io.imu_log import open_imu_log
+    from ..io.table import TableError
 
     try:
         log = open_imu_log(args.log, s)
-    except LogError as exc:
+    except TableError as exc:
         raise CliError(str(exc), "see docs/outputs.md for the log schema") from None
     truth = args.truth if args.truth != "auto" else ("log" if log.has_truth else "none")
     if truth == "log" and not log.has_truth:
@@ -60,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
                                                   args.no_progress) as bar:
         try:
             result = replay(s, log, rec, truth, progress=bar.update)
-        except (LogError, ValueError) as exc:
+        except (TableError, ValueError) as exc:  # a bad row further down the log
             raise CliError(str(exc)) from None
         counts = {"samples": result.steps, "samples_rejected": result.samples_rejected,
                   "encoder_rejected": result.encoder_rejected, **log.counts}

@@ -40,13 +40,41 @@ def _kernel_has_socketcan() -> bool:
 CAN_CASE = (("socketcan:vcan0", "no SocketCAN") if not _kernel_has_socketcan()
             else ("socketcan:rinsnone0", "no network interface"))
 
-# Files the cases refer to as {name}; made in the case's folder as name.toml.
+def _motion(csv_name: str, kind: str = "motion") -> bytes:
+    return (f'base = "{S3}"\nduration = "60 s"\n[trajectory]\nkind = "{kind}"\n'
+            f'motion_file = "{csv_name}"\n').encode()
+
+
+MOTION_HEADER = b"duration_s,yaw_rate_degps,pitch_rate_degps,roll_rate_degps,accel_mps2\n"
+LOG_HEADER = b"time_s,gyro_1_degps,gyro_2_degps,gyro_3_degps,accel_1_g,accel_2_g,accel_3_g\n"
+
+# Files the cases refer to as {name}: made in the case's folder as name.toml,
+# or under the name given with the bytes.
 FILES = {
     "latin1": 'name = "Schema caf\xe9"\n'.encode("latin-1"),
     "unknown_key": f'base = "{PAPER / "common.toml"}"\n[gyro]\nbias_drift = "0.01 deg/h"\n'.encode(),
     "bad_unit": f'base = "{PAPER / "common.toml"}"\n[gyro]\nbias = "2 mGal"\n'.encode(),
     "not_toml": b'duration = "1 h\n',
-    "a_file": b"not a folder\n",
+    "a_file": ("a_file", b"not a folder\n"),
+    # motion-definition trajectories
+    "motion_missing": _motion("nowhere.csv"),
+    "motion_step": _motion("step.csv"),
+    "step_csv": ("step.csv", MOTION_HEADER + b"60.005,0,0,0,0\n"),
+    "motion_ok": _motion("ok.csv"),
+    "ok_csv": ("ok.csv", MOTION_HEADER + b"60,1,0,0,0\n"),
+    "motion_ship": _motion("ok.csv", kind="ship"),
+    # tables for plot
+    "errors_csv": ("errs.csv", b"time_s,dPe_m,dPn_m\n1,0.5,0.25\n2,1.0,0.5\n"),
+    "nav_csv": ("navigation.csv", b"time_s,lat_deg,lon_deg\n1,30,110\n"),
+    "garbage_csv": ("garbage.csv", b"time_s,dPe_m\n1\n2,3,4\n"),
+    # logs for replay
+    "log_ok": ("ok-log.csv", LOG_HEADER + b"0.01,0,0,0,0,0,1\n"),
+    "log_no_gyro": ("no-gyro.csv", b"time_s,accel_1_g,accel_2_g,accel_3_g\n0.01,0,0,1\n"),
+    "log_mixed": ("mixed.csv", b"time_s,gyro_1_degps,gyro_2_radps,gyro_3_degps,accel_1_g,accel_2_g,accel_3_g\n"
+                  b"0.01,0,0,0,0,0,1\n"),
+    "log_text": ("text.csv", LOG_HEADER + b"0.01,0,zero,0,0,0,1\n"),
+    "log_gap": ("gap.csv", LOG_HEADER + b"0.01,0,0,0,0,0,1\n0.02,0,0,0,0,0,1\n0.05,0,0,0,0,0,1\n"),
+    "empty_log": ("empty.log", b""),
 }
 
 # (id, argv, exit code, command as it opens the line, a fragment the line must hold)
@@ -108,6 +136,48 @@ CASES = [
      ENVIRONMENT, "hil", CAN_CASE[1]),
     ("hil-mavlink", ["hil", S3, "--mavlink", "tcp:somewhere", "--out", "{out}"], USAGE, "hil", "udpin:HOST:PORT"),
     ("hil-duration", ["hil", S3, "--duration", "-5 min", "--out", "{out}", *MAVLINK], USAGE, "hil", "allowed: (0, 30] d"),
+    # analyze, more
+    ("oa-bias-apples", ["analyze", "oa", "--bias", "3 apples"], USAGE, "analyze oa", "neither an acceleration"),
+    ("optimise-objective", ["analyze", "optimise", "--objective", "speed"], USAGE, "analyze optimise", "invalid choice"),
+    # motion-definition scenarios
+    ("check-motion-missing", ["scenario", "check", "{motion_missing}"], USAGE, "scenario check", "no such motion file"),
+    ("check-motion-step", ["scenario", "check", "{motion_step}"], USAGE, "scenario check",
+     "step.csv: line 2: duration_s 60.005: must be a positive whole number of IMU steps"),
+    ("check-motion-kind", ["scenario", "check", "{motion_ship}"], USAGE, "scenario check",
+     "trajectory.motion_file: applies to kind = 'motion' only"),
+    ("sil-motion-past-end", ["sil", "{motion_ok}", "--duration", "2 h", "--out", "{out}"], USAGE, "sil",
+     "runs past the motion file's 60 s"),
+    ("sil-format", ["sil", S3, "--format", "xml", "--out", "{out}"], USAGE, "sil", "invalid choice"),
+    # plot
+    ("plot-missing", ["plot", "{dir}/nowhere"], USAGE, "plot", "no such run folder"),
+    ("plot-not-a-run", ["plot", "{dir}"], USAGE, "plot", "not a run folder"),
+    ("plot-not-errors", ["plot", "{nav_csv}"], USAGE, "plot", "not an error table: no column dPe_m, dPn_m"),
+    ("plot-garbage", ["plot", "{garbage_csv}"], USAGE, "plot", "not a readable CSV table"),
+    ("plot-format", ["plot", "{errors_csv}", "--out", "{dir}/e.txt"], USAGE, "plot", "unknown figure format '.txt'"),
+    ("plot-out-under-file", ["plot", "{errors_csv}", "--out", "{a_file}/e.png"], USAGE, "plot", "is a file, not a folder"),
+    ("plot-out-is-folder", ["plot", "{errors_csv}", "--out", "{dir}"], USAGE, "plot", "unknown figure format"),
+    ("plot-nothing", ["plot"], USAGE, "plot", "required: RUN_DIR"),
+    # replay
+    ("replay-no-scenario", ["replay", "{log_ok}"], USAGE, "replay", "required: --scenario"),
+    ("replay-missing", ["replay", "{dir}/nowhere.csv", "--scenario", S3], USAGE, "replay", "no such log"),
+    ("replay-folder", ["replay", "{dir}", "--scenario", S3], USAGE, "replay", "is a folder, not a log"),
+    ("replay-type", ["replay", "{a_file}", "--scenario", S3], USAGE, "replay", "unknown log type"),
+    ("replay-no-gyro", ["replay", "{log_no_gyro}", "--scenario", S3], USAGE, "replay", "no column gyro_1_<unit>"),
+    ("replay-mixed-units", ["replay", "{log_mixed}", "--scenario", S3], USAGE, "replay", "gyro columns in different units"),
+    ("replay-not-a-number", ["replay", "{log_text}", "--scenario", S3], USAGE, "replay",
+     "column 'gyro_2_degps': 'zero' on data row 1 is not a number"),
+    ("replay-gap", ["replay", "{log_gap}", "--scenario", S3], USAGE, "replay", "data row 3: time_s jumps by 0.03 s"),
+    ("replay-truth-log", ["replay", "{log_ok}", "--scenario", S3, "--truth", "log"], USAGE, "replay",
+     "has no truth columns"),
+    ("replay-firmware", ["replay", "{log_ok}", "--scenario", S3, "--firmware"], USAGE, "replay",
+     "--firmware is not available yet"),
+    ("replay-out-is-file", ["replay", "{log_ok}", "--scenario", S3, "--out", "{a_file}"], USAGE, "replay",
+     "is a file, not a folder"),
+    ("replay-bad-scenario", ["replay", "{log_ok}", "--scenario", "{bad_unit}"], USAGE, "replay",
+     "mGal is a unit of acceleration"),
+    ("replay-empty-can-log", ["replay", "{empty_log}", "--scenario", S3], USAGE, "replay", "no IMU_SAMPLE frames"),
+    ("replay-duration", ["replay", "{log_ok}", "--scenario", S3, "--duration", "0 s"], USAGE, "replay",
+     "allowed: (0, 30] d"),
     # no command
     ("no-command", [], USAGE, "", "required: command"),
     ("unknown-command", ["simulate"], USAGE, "", "invalid choice"),
@@ -124,9 +194,9 @@ def _run(argv: list[str], cwd: Path, **kwargs) -> subprocess.CompletedProcess:
 
 @pytest.mark.parametrize("argv, code, command, fragment", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
 def test_bad_input_is_one_line_with_the_documented_exit_code_and_nothing_written(tmp_path, argv, code, command, fragment):
-    files = {name: tmp_path / (name if name == "a_file" else f"{name}.toml") for name in FILES}
+    files = {name: tmp_path / (v[0] if isinstance(v, tuple) else f"{name}.toml") for name, v in FILES.items()}
     for name, path in files.items():
-        path.write_bytes(FILES[name])
+        path.write_bytes(FILES[name][1] if isinstance(FILES[name], tuple) else FILES[name])
     names = {"dir": str(tmp_path), "out": str(tmp_path / "out"), **{n: str(p) for n, p in files.items()}}
     before = _tree(tmp_path)
     proc = _run([a.format(**names) for a in argv], cwd=tmp_path)
@@ -199,7 +269,7 @@ def test_version_and_help():
     proc = _run(["--help"], cwd=REPO)
     assert proc.returncode == 0
     assert proc.stdout.count("The `rins` command.") == 1
-    for command in ("analyze", "scenario", "sil", "experiment", "hil"):
+    for command in ("analyze", "scenario", "sil", "replay", "experiment", "hil", "plot"):
         assert f"rins {command}" in proc.stdout
 
 

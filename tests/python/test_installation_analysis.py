@@ -132,3 +132,104 @@ def test_cli_table1_json_has_the_documented_keys(repo):
         assert set(row["paper"]) == {"N", "E", "U"}
         assert {"N", "E", "U", "condition_number"} <= set(row["physical"])
     assert rows[6]["eq8"]["N"] == pytest.approx(2.8284, abs=1e-4)
+
+
+# ------------------------------------------- analysis that says what it knows
+
+
+def test_table1_bias_rescales_every_column_and_names_the_sensor():
+    rows = installation.table1_rows(5.0, "mGal")
+    assert [r["paper"]["U"] for r in rows] == pytest.approx([2.5 * u for u in PAPER_U])  # the paper's, for 5 mGal
+    assert rows[6]["eq8"]["N"] == pytest.approx(2.5 * 2 * math.sqrt(2)) and rows[6]["eq8"]["U"] == pytest.approx(5.0)
+    gyro = installation.table1_rows(0.01, "deg/h")
+    assert gyro[6]["physical"]["U"] == pytest.approx(0.01) and gyro[0]["paper"]["U"] == pytest.approx(PAPER_U[0] / 200)
+    text = installation.format_table1(gyro)
+    head = text.splitlines()[0]
+    assert "(deg/h) for 0.01 deg/h gyro drift on each gyro axis" in head
+    assert head.count("mGal") == 1 and "rescaled by 0.005" in head  # only where it says what the paper had
+    assert "0.0146595" in text  # 2.9319 / 200, shown to the digits it has
+
+
+def test_oa_counts_the_runs_behind_each_level_mean_and_calls_a_tie_a_tie():
+    """L25 runs with b = 0 are (a, 0, a, a, a, a): alpha2 at 15 deg and three
+    equal azimuths put the three axes in one vertical plane -- singular.  So
+    alpha2's 15-deg level has no run and every level of alpha1 loses one."""
+    phys = design.orthogonal_experiment(2.0, "physical")
+    assert phys.singular_runs == [1, 6, 11, 16, 21]
+    assert phys.level_runs["N"]["alpha2"] == [0, 5, 5, 5, 5]
+    assert phys.level_runs["N"]["alpha1"] == [4, 4, 4, 4, 4]
+    assert math.isnan(phys.k_means["N"]["alpha2"][0]) and phys.best_levels_deg["N"]["alpha2"] != 15.0
+    text = design.format_orthogonal_experiment(phys, "physical")
+    assert "5 of 25 runs are singular" in text and "(of the 4 levels with runs)" in text
+    # Eq. 8: U = b sum sin(alpha_i) does not depend on beta at all: a five-way tie, not a "best"
+    eq8 = design.orthogonal_experiment(2.0, "eq8")
+    for beta in ("beta1", "beta2", "beta3"):
+        assert eq8.best_levels_deg["U"][beta] is None and eq8.ties["U"][beta] == list(design.LEVELS_DEG)
+    assert "alpha1 = alpha2 = alpha3 > beta1 = beta2 = beta3" in design.format_orthogonal_experiment(eq8, "eq8")
+
+
+def _angles_of(u: np.ndarray) -> tuple[list[float], list[float]]:
+    """Eq. 5's angles of three s-frame axes (axis 1 without, axes 2 and 3
+    with the horizontal sign flip); docs/frames.md."""
+    alpha, beta = [], []
+    for i, (x, y, z) in enumerate(u):
+        sign = 1.0 if i == 0 else -1.0
+        alpha.append(math.degrees(math.asin(max(-1.0, min(1.0, z)))))
+        beta.append(math.degrees(math.atan2(sign * x, sign * y)))
+    return alpha, beta
+
+
+def _responses(alpha, beta):
+    r = design.evaluate(alpha, beta, 2.0, "physical")
+    return [r["N"], abs(r["U"]), r["cond"], r["noise"], r["noise_vertical"]]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_installation_symmetries_leave_every_response_and_a_single_flip_does_not(seed):
+    rng = np.random.default_rng(seed)
+    alpha, beta = rng.uniform(-70, 70, 3).tolist(), rng.uniform(-180, 180, 3).tolist()
+    u = design.axes_of(alpha, beta)
+    base = _responses(alpha, beta)
+    g = rng.uniform(-math.pi, math.pi)
+    rot = np.array([[math.cos(g), -math.sin(g), 0], [math.sin(g), math.cos(g), 0], [0, 0, 1]])
+    transforms = {
+        "permutation": u[[2, 0, 1]],
+        "rotation about z": u @ rot.T,
+        "mirror x": u * [-1, 1, 1],
+        "upside down": u * [1, 1, -1],
+        "all reversed": -u,
+    }
+    for name, v in transforms.items():
+        a2, b2 = _angles_of(v)
+        assert _responses(a2, b2) == pytest.approx(base, rel=1e-9), name
+        assert design.same_design((alpha, beta), (a2, b2)), name
+    one = u.copy()
+    one[1] = -one[1]  # one sensor reversed: its bias now acts with the other sign
+    a3, b3 = _angles_of(one)
+    assert _responses(a3, b3)[:2] != pytest.approx(base[:2], rel=1e-3)
+    assert not design.same_design((alpha, beta), (a3, b3))
+    assert not design.same_design((alpha, beta), ([x + 3 for x in alpha], beta))
+
+
+def test_the_report_gives_its_verdict_and_says_when_it_is_not_the_papers_24_h():
+    from rins.analysis import experiment, report
+
+    def entry(key, paper_model, physical, paper):
+        return {"scheme": experiment.SCHEME_TITLES[key], "key": key,
+                "paper": dict(zip(report.TABLE_KEYS, paper)),
+                "variants": [{"model": "paper", "gyros": "non-orthogonal", "dPe_max_nmi": paper_model[0],
+                              "dPn_max_nmi": paper_model[1]},
+                             {"model": "physical", "gyros": "non-orthogonal", "dPe_max_nmi": physical[0],
+                              "dPn_max_nmi": physical[1]}]}
+
+    summary = [entry("orthogonal", (5, 7), (3, 4), experiment.PAPER_TABLE2["orthogonal"]),
+               entry("scheme1", (2, 3), (5, 6), experiment.PAPER_TABLE2["scheme1"]),
+               entry("scheme2", (3, 3.5), (2, 3), experiment.PAPER_TABLE2["scheme2"]),
+               entry("scheme3", (1.5, 2), (4, 4.5), experiment.PAPER_TABLE2["scheme3"])]
+    text = report.verdict(summary, 24 * 3600.0)
+    assert "the paper's sensor model (Eq. 5) every non-orthogonal scheme beats the orthogonal one" in text
+    assert "2 to 3.5 n mile against 7; best Non-orthogonal scheme 3" in text
+    assert "physical sensor model only Non-orthogonal scheme 2 beats" in text
+    assert "The paper's Table 2: all three beat" in text and "not comparable" not in text
+    assert "1 h run: its maxima are not comparable with the paper's 24 h values" in report.verdict(summary, 3600.0)
+    assert report.duration_caveat(24 * 3600.0) is None
