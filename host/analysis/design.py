@@ -75,7 +75,8 @@ class OrthogonalExperiment:
 
     @property
     def singular_runs(self) -> list[int]:
-        return [i for i, r in enumerate(self.runs, start=1) if not np.isfinite(r["N"])]
+        """Runs (1-based) whose three axes are coplanar: no triad can measure there."""
+        return [i for i, r in enumerate(self.runs, start=1) if not r["cond"] < 1e12]
 
 
 # Level means closer than this (relative to the response's scale) are a tie:
@@ -151,6 +152,10 @@ def _cond_text(kappa: float) -> str:
     return f"{kappa:.2f}" if kappa < 1e12 else "singular"
 
 
+def _response_text(value: float) -> str:
+    return f"{value:8.4f}" if np.isfinite(value) else f"{'-':>8}"  # a singular run has no physical response
+
+
 def _level_text(mean: float, runs: int, balanced: int = 5) -> str:
     text = f"{mean:7.4f}" if np.isfinite(mean) else "      -"
     return text + (f"[{runs}]" if runs != balanced else "   ")
@@ -163,13 +168,15 @@ def format_orthogonal_experiment(result: OrthogonalExperiment, model: str, unit:
     for i, r in enumerate(result.runs, start=1):
         lines.append(
             f"{i:>3}  {'/'.join(f'{x:g}' for x in r['alpha_deg']):>14}  {'/'.join(f'{x:g}' for x in r['beta_deg']):>14}  "
-            f"{r['N']:8.4f} {r['U']:8.4f} {_cond_text(r['cond']):>7}"
+            f"{_response_text(r['N'])} {_response_text(r['U'])} {_cond_text(r['cond']):>7}"
         )
     singular = result.singular_runs
-    if singular:
-        lines += ["", f"note: {len(singular)} of 25 runs are singular (runs {', '.join(map(str, singular))}: no "
-                  "physical response); the level means they belong to are taken over fewer runs, [n] after a mean, "
-                  "and the array is no longer balanced for them"]
+    listed = f"{len(singular)} of 25 runs are singular installations (runs {', '.join(map(str, singular))}: three axes in one plane)"
+    if singular and any(not np.isfinite(result.runs[i - 1]["N"]) for i in singular):
+        lines += ["", f"note: {listed}, with no physical response; the level means they belong to are taken over "
+                  "fewer runs, [n] after a mean, and the array is no longer balanced for them"]
+    elif singular:
+        lines += ["", f"note: {listed}; Eq. 8 still gives them values, which no real triad could measure"]
     for resp in ("N", "U"):
         lines += ["", f"range analysis of |{resp}| (mean per level K1..K5, [runs] when fewer than 5; range R):"]
         for factor in FACTORS:

@@ -5,9 +5,8 @@ optimiser)."""
 from __future__ import annotations
 
 import argparse
-import json
 
-from .common import EXIT_OK, CliError, add_command, number, progress_bar
+from .common import EXIT_OK, CliError, add_command, json_text, number, progress_bar
 
 FINITE = number(-float("inf"), float("inf"), "a finite number of degrees")
 MODELS = ("eq8", "physical")
@@ -60,7 +59,7 @@ def run_table1(args: argparse.Namespace) -> int:
     from ..analysis import installation
 
     rows = installation.table1_rows(bias, unit)
-    print(json.dumps(rows, indent=2) if args.format == "json" else installation.format_table1(rows))
+    print(json_text(rows) if args.format == "json" else installation.format_table1(rows))
     return EXIT_OK
 
 
@@ -88,7 +87,7 @@ def run_angles(args: argparse.Namespace) -> int:
         },
     }
     if args.format == "json":
-        print(json.dumps(result, indent=2))
+        print(json_text(result))
         return EXIT_OK
     print(f"installation alpha = {args.alpha} deg, beta = {args.beta} deg, {bias:g} {unit} per axis")
     print(f"  Eq. 8 (paper model): N/E amplitude {eq8.north:.4f} {unit}, U {eq8.up:.4f} {unit}")
@@ -99,16 +98,17 @@ def run_angles(args: argparse.Namespace) -> int:
 
 
 def run_oa(args: argparse.Namespace) -> int:
-    bias, _ = bias_value(args.bias)
+    bias, unit = bias_value(args.bias)
 
     from ..analysis import design
 
     result = design.orthogonal_experiment(bias, args.model)
     if args.format == "json":
-        print(json.dumps({"runs": result.runs, "k_means": result.k_means, "ranges": result.ranges,
-                          "best_levels_deg": result.best_levels_deg}, indent=2, default=float))
+        print(json_text({"unit": unit, "runs": result.runs, "k_means": result.k_means, "level_runs": result.level_runs,
+                         "ranges": result.ranges, "best_levels_deg": result.best_levels_deg, "ties": result.ties,
+                         "singular_runs": result.singular_runs}))
     else:
-        print(design.format_orthogonal_experiment(result, args.model))
+        print(design.format_orthogonal_experiment(result, args.model, unit))
     return EXIT_OK
 
 
@@ -122,7 +122,7 @@ def run_optimise(args: argparse.Namespace) -> int:
         found = design.optimise(args.objective, bias, args.model, args.cond_max, args.top, args.seed, runs,
                                 progress=lambda k: bar.update(1))
     if args.format == "json":
-        print(json.dumps([o.__dict__ for o in found], indent=2))
+        print(json_text([o.__dict__ for o in found]))
         return EXIT_OK
     print(f"best installations for objective '{args.objective}' ({args.model} model, {bias:g} {unit} per axis, "
           f"condition number <= {args.cond_max:g}); {len(found)} distinct design(s) from {runs} runs "

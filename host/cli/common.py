@@ -23,6 +23,7 @@ An unexpected exception still shows its traceback: it is a bug.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
@@ -187,6 +188,20 @@ def prepare_outputs(folders: dict[str, Path | None] | None = None, files: dict[s
 
 
 TABLE_FORMATS = {"csv": ("csv",), "parquet": ("parquet",), "both": ("csv", "parquet")}
+
+
+def json_text(obj) -> str:
+    """Strict JSON (what jq and JSON.parse accept): a NaN or infinity -- a
+    singular installation's response, a level without runs -- becomes null."""
+    def clean(x):
+        if isinstance(x, float):
+            return x if math.isfinite(x) else None
+        if isinstance(x, dict):
+            return {k: clean(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [clean(v) for v in x]
+        return x
+    return json.dumps(clean(obj), indent=2, allow_nan=False, default=float)
 
 
 def add_format_option(parser: argparse.ArgumentParser) -> None:

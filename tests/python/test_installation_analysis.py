@@ -166,6 +166,18 @@ def test_oa_counts_the_runs_behind_each_level_mean_and_calls_a_tie_a_tie():
     for beta in ("beta1", "beta2", "beta3"):
         assert eq8.best_levels_deg["U"][beta] is None and eq8.ties["U"][beta] == list(design.LEVELS_DEG)
     assert "alpha1 = alpha2 = alpha3 > beta1 = beta2 = beta3" in design.format_orthogonal_experiment(eq8, "eq8")
+    # the installation is as singular under either model: Eq. 8 merely still has a value there
+    assert eq8.singular_runs == [1, 6, 11, 16, 21] and all(math.isfinite(eq8.runs[i - 1]["N"]) for i in eq8.singular_runs)
+    assert "Eq. 8 still gives them values" in design.format_orthogonal_experiment(eq8, "eq8")
+
+
+def test_cli_oa_json_is_strict_and_says_what_the_means_rest_on(repo):
+    out = subprocess.run([sys.executable, "-m", "rins", "analyze", "oa", "--model", "physical", "--format", "json",
+                          "--bias", "0.01 deg/h"], capture_output=True, text=True, check=True, cwd=repo)
+    doc = json.loads(out.stdout, parse_constant=lambda c: pytest.fail(f"non-standard JSON constant {c}"))
+    assert doc["unit"] == "deg/h" and doc["singular_runs"] == [1, 6, 11, 16, 21]
+    assert doc["runs"][0]["N"] is None and doc["k_means"]["N"]["alpha2"][0] is None  # no run: null, not NaN
+    assert doc["level_runs"]["N"]["alpha2"] == [0, 5, 5, 5, 5]
 
 
 def _angles_of(u: np.ndarray) -> tuple[list[float], list[float]]:
