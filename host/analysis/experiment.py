@@ -55,6 +55,8 @@ PAPER_TABLE2 = {
 MODELS = ("paper", "physical")
 GYRO_VARIANTS = ("non-orthogonal", "orthogonal")
 PRIMARY = ("paper", "non-orthogonal")
+# Beside Table 2's keys, the attitude figures every run summary has (host/io/navigation.SUMMARY_KEYS).
+ATTITUDE_KEYS = ("heading_error_max_arcmin", "heading_error_end_arcmin", "tilt_error_max_arcmin")
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,7 @@ class CaseResult:
     dp_h_max_nmi: float
     dv_h_max_mps: float
     samples_rejected: int = 0
+    attitude: dict[str, float] = field(default_factory=dict)  # ATTITUDE_KEYS: heading and tilt errors (arcmin)
 
 
 def variant_scenario(base: sc.Scenario, model: str, gyro: str) -> sc.Scenario:
@@ -158,8 +161,18 @@ def build_cases(duration_s: float | None, runs: int, budget: bool = True) -> lis
 def run_case(case: Case, series_every_s: float = 10.0) -> CaseResult:
     from ..sil import run_sil
 
+    from ..io.navigation import NavStates
+    from ..io.runs import RunRecorder
+    from ..io.vocabulary import SIL_RESOLUTION
+
+    step_s = case.scenario.step_s
+    recorder = RunRecorder(None, "sil", case.key, SIL_RESOLUTION)  # the figures every run summary has (heading too)
+
+    def record(chunk, solutions) -> None:
+        recorder.add(chunk.output_steps * step_s, NavStates.from_solutions(solutions), NavStates.from_truth(chunk.truth))
+
     t0 = time.perf_counter()
-    result = run_sil(case.scenario)
+    result = run_sil(case.scenario, on_chunk=record)
     seconds = time.perf_counter() - t0
     m = result.max_abs()
     table = {
@@ -170,10 +183,13 @@ def run_case(case: Case, series_every_s: float = 10.0) -> CaseResult:
     }
     every = max(1, int(round(series_every_s * case.scenario.navigation.output_rate_hz)))
     series = report.series_from_result(result, every)
+    series["heading_error_arcmin"] = recorder.errors()["heading_error_arcmin"][every - 1::every]
+    summary = recorder.summary() or {}
+    attitude = {k: summary[k] for k in ATTITUDE_KEYS if k in summary}
     dp_h = np.hypot(result.position_error_enu_m[:, 0], result.position_error_enu_m[:, 1])
     dv_h = np.hypot(result.velocity_error_enu_mps[:, 0], result.velocity_error_enu_mps[:, 1])
     return CaseResult(case, table, series, seconds, float(dp_h.max(initial=0.0)) / NMI, float(dv_h.max(initial=0.0)),
-                      result.samples_rejected)
+                      result.samples_rejected, attitude)
 
 
 @dataclass
@@ -283,6 +299,7 @@ def summary_json(exp: ExperimentResult) -> list[dict]:
         primary = exp.results[main_key(scheme, *PRIMARY)]
         entry = {"scheme": SCHEME_TITLES[scheme], "key": scheme, "variant": f"{PRIMARY[0]} model, {PRIMARY[1]} gyros"}
         entry.update(primary.table)
+        entry.update(primary.attitude)  # not in the paper's Table 2: the key figure of a rotating INS all the same
         entry["paper"] = _paper_dict(scheme)
         mc = [primary] + [r for r in exp.results.values() if r.case.scheme == scheme and r.case.purpose == "mc"]
         entry["monte_carlo"] = {
@@ -301,7 +318,7 @@ def summary_json(exp: ExperimentResult) -> list[dict]:
                     continue
                 r = exp.results[key]
                 em = exp.error_model.get(key, {}).get("table", {})
-                entry["variants"].append({"model": model, "gyros": gyro, **r.table,
+                entry["variants"].append({"model": model, "gyros": gyro, **r.table, **r.attitude,
                                           "error_model": em})
         out.append(entry)
     return out

@@ -51,11 +51,12 @@ def run(args: argparse.Namespace) -> int:
     caveat = experiment.comparability_note(exp)
     if caveat:
         print(f"\nnote: {caveat}")
-    print(f"\n{'scheme':26s} {'dVe m/s':>8} {'dVn m/s':>8} {'dPe nmi':>8} {'dPn nmi':>8}   paper (24 h): dVe  dVn  dPe  dPn")
+    print(f"\n{'scheme':26s} {'dVe m/s':>8} {'dVn m/s':>8} {'dPe nmi':>8} {'dPn nmi':>8} {'heading':>8}"
+          "   paper (24 h): dVe  dVn  dPe  dPn")
     for e in summary:
         p = e["paper"]
-        print(f"{e['scheme']:26s} " + " ".join(f"{e[k]:8.2f}" for k in keys) + "   " +
-              "  ".join(f"{p[k]:.2f}" for k in keys))
-    print(f"({summary[0]['variant']}; every reading, the budget and Eq. 9 in {path})")
+        print(f"{e['scheme']:26s} " + " ".join(f"{e[k]:8.2f}" for k in keys) + f" {e['heading_error_max_arcmin']:7.2f}'"
+              + "   " + "  ".join(f"{p[k]:.2f}" for k in keys))
+    print(f"(heading: max |heading error|, arcmin; {summary[0]['variant']}; every reading, the budget and Eq. 9 in {path})")
     print(f"report: {path}  ({exp.wall_s:.0f} s)")
     return EXIT_OK

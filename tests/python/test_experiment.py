@@ -49,7 +49,7 @@ def test_json_table_has_every_key_for_every_scheme(short_experiment):
     table = json.loads(json_path.read_text())
     assert [e["scheme"] for e in table] == [experiment.SCHEME_TITLES[s] for s in experiment.SCHEMES]
     for entry in table:
-        for key in ("scheme", "dVe_max_mps", "dVn_max_mps", "dPe_max_nmi", "dPn_max_nmi", "paper"):
+        for key in ("scheme", "dVe_max_mps", "dVn_max_mps", "dPe_max_nmi", "dPn_max_nmi", "paper", *experiment.ATTITUDE_KEYS):
             assert key in entry
         assert set(entry["paper"]) == {"dVe_max_mps", "dVn_max_mps", "dPe_max_nmi", "dPn_max_nmi"}
         assert entry["monte_carlo"]["runs"] == 2
@@ -109,3 +109,18 @@ def test_report_set_up_text_reads_the_scenario():
     assert "gyro drift 0.01 deg/h, accelerometer bias 2 mGal" in text  # the paper's values, from common.toml
     assert "reads 1 ppm as 0.036 deg/h" in text  # 1e-6 x 10 deg/s x 3600 s/h
     assert "The 2 arcmin encoder error" in text
+
+
+def test_the_experiment_reports_the_heading_error_a_rotation_axis_drift_makes():
+    """Drift along the rotation axis is not modulated: heading error = -drift x t
+    (the computed frame turns anticlockwise, the yaw decreases), here
+    0.01 deg/h for 2 h = 1.2 arcmin, in the summary beside Table 2's keys."""
+    base = sc.load(REPO / "scenarios" / "paper" / "orthogonal.toml").with_errors_off()
+    drift = 0.01 * units.DEG / 3600
+    s = replace(base, duration_s=2 * 3600, gyro=replace(base.gyro, bias=(0.0, drift, 0.0)))
+    r = experiment.run_case(experiment.Case("orthogonal/paper/non-orthogonal-gyros", "orthogonal", "paper",
+                                            "non-orthogonal", "main", s))
+    assert r.attitude["heading_error_end_arcmin"] == pytest.approx(-1.2, rel=0.02)
+    assert r.attitude["heading_error_max_arcmin"] == pytest.approx(1.2, rel=0.02)
+    assert r.attitude["tilt_error_max_arcmin"] < 0.05  # a vertical drift tilts nothing
+    assert r.series["heading_error_arcmin"][-1] == pytest.approx(-1.2, rel=0.02)
