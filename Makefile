@@ -1,9 +1,10 @@
 # rins — build, test, run and benchmark.
 #
 #   make run     the paper's 24 h experiment on defaults (results in out/)
-#   make test    every test (C unit tests, portability check, sanitizer build, MCU cross-build, Python)
+#   make test    lint, then every test (C unit tests, portability check, sanitizer build, MCU cross-build, Python)
 #   make all     firmware virtual target + SIL shared library
 #   make bench   benchmarks, one name=value per line
+#   make lint    ruff, mypy (host/) and the clang-format check, pinned in requirements.txt
 #   make mcu     Cortex-M7 cross-build of the navigation core (code size and RAM) and the app
 #   make clean   remove build/ and out/   (make distclean also removes .venv)
 #
@@ -85,7 +86,7 @@ $(BUILD)/obj/platform/linux/% $(BUILD)/san/obj/platform/linux/%: LAYER_INCLUDES 
 $(BUILD)/obj/core/%: PIC = -fPIC
 
 .PHONY: all test run bench mcu clean distclean deps-build deps-test venv \
-        test-c test-c-san test-py lib check-portable
+        test-c test-c-san test-py lib check-portable lint
 
 all: lib $(BUILD)/rins-fw
 
@@ -238,9 +239,45 @@ mcu: $(BUILD)/mcu/rins-core-m7.elf $(MCU_APP_OBJ)
 	@tools/mcu-report.sh $(BUILD)/mcu
 	@NM=arm-none-eabi-nm tools/check-portable.sh $(MCU_CORE_OBJ) $(MCU_APP_OBJ)
 
+# ------------------------------------------------------------------ lint
+
+# ruff and mypy read their settings from pyproject.toml, clang-format from
+# .clang-format; all three are pinned in requirements.txt.  The C files listed
+# here do not follow .clang-format yet (a formatting pass of their own, when
+# no branch is editing them); every other C file, a new one too, must.
+CLANG_FORMAT_PENDING := \
+  firmware/include/rins/rins_compensation.h \
+  firmware/include/rins/rins_earth.h \
+  firmware/include/rins/rins_ins.h \
+  firmware/include/rins/rins_nav.h \
+  firmware/src/app/fw_app_params.c \
+  firmware/src/app/fw_config.c \
+  firmware/src/core/rins_coarse.c \
+  firmware/src/core/rins_kf.c \
+  firmware/src/core/rins_libm.c \
+  firmware/src/core/rins_rotation.c \
+  firmware/src/core/rins_status.c \
+  firmware/src/platform/linux/main.c \
+  firmware/src/platform/linux/rins_can.h \
+  tests/c/test_align.c \
+  tests/c/test_can_codec.c \
+  tests/c/test_can_link_udp.c \
+  tests/c/test_compensation.c \
+  tests/c/test_support.h \
+  tools/dbc_roundtrip.c
+C_SOURCES := $(sort $(wildcard firmware/include/*/*.h firmware/src/*/*.[ch] firmware/src/platform/*/*.[ch] \
+                     tests/c/*.[ch] tests/fuzz/*.[ch] tools/*.[ch]))
+
+lint: $(VENV)/.stamp
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/mypy
+	$(VENV)/bin/clang-format --dry-run --Werror $(filter-out $(CLANG_FORMAT_PENDING),$(C_SOURCES))
+	@echo "lint: ok (clang-format: $(words $(filter-out $(CLANG_FORMAT_PENDING),$(C_SOURCES))) files checked, $(words $(CLANG_FORMAT_PENDING)) pending)"
+
 # ---------------------------------------------------------------- targets
 
 test: deps-test $(VENV)/.stamp
+	@$(MAKE) --no-print-directory lint
 	@$(MAKE) --no-print-directory test-c
 	@$(MAKE) --no-print-directory check-portable
 	@$(MAKE) --no-print-directory test-c-san

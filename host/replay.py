@@ -11,8 +11,8 @@ gives the samples.  Running the log through the firmware over the HIL link
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -71,8 +71,10 @@ def replay(scenario: Scenario, log: ImuLog, recorder: RunRecorder, truth: str = 
             raise ValueError(f"{log.path}: the log runs past the scenario's {scenario.duration_s:g} s, the truth's "
                              "end (give the scenario a longer duration, or --duration)")
         if truth == "log":
+            assert chunk.truth is not None  # has_truth was checked before the first step
             reference = chunk.truth.take(out_steps - chunk.first_step)
         elif truth == "scenario":
+            assert trajectory is not None
             reference = NavStates.from_truth(trajectory.state(t))
         else:
             reference = None

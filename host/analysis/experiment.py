@@ -27,6 +27,7 @@ import signal
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -96,6 +97,12 @@ def _zero_triad(t: sc.TriadConfig) -> sc.TriadConfig:
                    noise=(0.0,) * 3, random_walk=(0.0,) * 3, bias_instability=(0.0,) * 3)
 
 
+def _only_axis(values: tuple[float, float, float], axis: int) -> tuple[float, float, float]:
+    """The values with every axis but one zeroed."""
+    x, y, z = (v if k == axis else 0.0 for k, v in enumerate(values))
+    return x, y, z
+
+
 def budget_sources(s: sc.Scenario) -> list[tuple[str, sc.Scenario]]:
     """Every error source of a scenario alone (all others off)."""
     quiet = replace(s, gyro=_zero_triad(s.gyro), accel=_zero_triad(s.accel),
@@ -103,14 +110,12 @@ def budget_sources(s: sc.Scenario) -> list[tuple[str, sc.Scenario]]:
     out = []
     for i in range(3):
         if s.gyro.bias[i]:
-            b = [0.0] * 3
-            b[i] = s.gyro.bias[i]
-            out.append((f"gyro {i + 1} drift", replace(quiet, gyro=replace(quiet.gyro, bias=tuple(b)))))
+            gyro_bias = _only_axis(s.gyro.bias, i)
+            out.append((f"gyro {i + 1} drift", replace(quiet, gyro=replace(quiet.gyro, bias=gyro_bias))))
     for i in range(3):
         if s.accel.bias[i]:
-            b = [0.0] * 3
-            b[i] = s.accel.bias[i]
-            out.append((f"accel {i + 1} bias", replace(quiet, accel=replace(quiet.accel, bias=tuple(b)))))
+            accel_bias = _only_axis(s.accel.bias, i)
+            out.append((f"accel {i + 1} bias", replace(quiet, accel=replace(quiet.accel, bias=accel_bias))))
     for name, triad_name, field_name in (
         ("gyro scale factor", "gyro", "scale_factor"), ("accel scale factor", "accel", "scale_factor"),
         ("gyro misalignment", "gyro", "misalignment_rad"), ("accel misalignment", "accel", "misalignment_rad"),
@@ -159,11 +164,10 @@ def build_cases(duration_s: float | None, runs: int, budget: bool = True) -> lis
 
 
 def run_case(case: Case, series_every_s: float = 10.0) -> CaseResult:
-    from ..sil import run_sil
-
     from ..io.navigation import NavStates
     from ..io.runs import RunRecorder
     from ..io.vocabulary import SIL_RESOLUTION
+    from ..sil import run_sil
 
     step_s = case.scenario.step_s
     recorder = RunRecorder(None, "sil", case.key, SIL_RESOLUTION)  # the figures every run summary has (heading too)
@@ -297,7 +301,7 @@ def summary_json(exp: ExperimentResult) -> list[dict]:
     out = []
     for scheme in SCHEMES:
         primary = exp.results[main_key(scheme, *PRIMARY)]
-        entry = {"scheme": SCHEME_TITLES[scheme], "key": scheme, "variant": f"{PRIMARY[0]} model, {PRIMARY[1]} gyros"}
+        entry: dict[str, Any] = {"scheme": SCHEME_TITLES[scheme], "key": scheme, "variant": f"{PRIMARY[0]} model, {PRIMARY[1]} gyros"}
         entry.update(primary.table)
         entry.update(primary.attitude)  # not in the paper's Table 2: the key figure of a rotating INS all the same
         entry["paper"] = _paper_dict(scheme)
@@ -330,7 +334,7 @@ def budget_rows(exp: ExperimentResult, scheme: str) -> list[dict]:
     rows = []
     for r in exp.results.values():
         if r.case.scheme == scheme and r.case.purpose == "budget":
-            row = {"source": r.case.source, "dP_h_max_nmi": r.dp_h_max_nmi, "dV_h_max_mps": r.dv_h_max_mps}
+            row: dict[str, Any] = {"source": r.case.source, "dP_h_max_nmi": r.dp_h_max_nmi, "dV_h_max_mps": r.dv_h_max_mps}
             if r.case.source in linear:
                 row["eq9_dP_h_max_nmi"] = linear[r.case.source]["dP_h_max_nmi"]
                 row["eq9_dV_h_max_mps"] = linear[r.case.source]["dV_h_max_mps"]
@@ -345,7 +349,7 @@ def agreement(exp: ExperimentResult) -> list[dict]:
     rows = []
     for key, em in exp.error_model.items():
         r = exp.results[key]
-        row = {"case": key}
+        row: dict[str, Any] = {"case": key}
         for k in ("dPe_max_nmi", "dPn_max_nmi", "dVe_max_mps", "dVn_max_mps"):
             row[k] = r.table[k]
             row[f"eq9_{k}"] = em["table"][k]

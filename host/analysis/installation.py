@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sim.installation import axes_paper_frame, condition_number, measurement_matrix
+from ..sim.installation import condition_number, measurement_matrix
 
 # Table 1 of the paper: alpha1..3, beta1..3 (deg), then N, E, U (mGal) for 2 mGal per axis.
 PAPER_TABLE1 = (

@@ -3,18 +3,18 @@ markdown.  Units at this edge: m/s, n mile, arcmin."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")  # files only, no display
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from ..io.table import read_table, write_table  # noqa: E402
-from ..io.vocabulary import ERROR_COLUMNS, SIL_RESOLUTION  # noqa: E402
-from ..sim.units import ARCMIN, NMI, to_unit  # noqa: E402
+from ..io.table import read_table, write_table
+from ..io.vocabulary import ERROR_COLUMNS, SIL_RESOLUTION
+from ..sim.units import ARCMIN, NMI, to_unit
 
 SERIES_COLUMNS = (
     "time_s", "dPe_m", "dPn_m", "dVe_mps", "dVn_mps", "phi_e_arcmin", "phi_n_arcmin", "phi_u_arcmin",
@@ -319,7 +319,7 @@ def verdict(summary: list[dict], duration_s: float) -> str:
     others = [e for e in summary if e is not ortho]
     parts = []
     for model, reading in (("paper", "the paper's sensor model (Eq. 5)"), ("physical", "the physical sensor model")):
-        def value(e: dict) -> float:
+        def value(e: dict, model: str = model) -> float:
             v = next(v for v in e["variants"] if v["model"] == model and v["gyros"] == "non-orthogonal")
             return _max_position_nmi(v)
 

@@ -5,16 +5,16 @@ position in m, or n mile beyond 2 n mile; time in s, min or h."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")  # files only, no display
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from ..sim.units import NMI  # noqa: E402
+from ..sim.units import NMI
 
 FORMATS = (".png", ".svg", ".pdf")
 FALLBACK = {"heading_error_arcmin": "phi_u_arcmin"}  # drawn dashed where a table lacks the first

@@ -28,9 +28,9 @@ import math
 import os
 import sys
 import tempfile
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import Callable
 
 EXIT_OK = 0
 EXIT_CHECK_FAILED = 1
@@ -173,14 +173,14 @@ def prepare_outputs(folders: dict[str, Path | None] | None = None, files: dict[s
     """Output folders and files ({option: path}; None: not asked for), checked
     all first and then created (folders, and the folders of the files) and
     tried for writing -- before any computation, so a bad path costs nothing."""
-    folders = {o: p for o, p in (folders or {}).items() if p is not None}
-    files = {o: p for o, p in (files or {}).items() if p is not None}
-    for option, path in files.items():
+    wanted_folders: dict[str, Path] = {o: p for o, p in (folders or {}).items() if p is not None}
+    wanted_files: dict[str, Path] = {o: p for o, p in (files or {}).items() if p is not None}
+    for option, path in wanted_files.items():
         if path.is_dir():
             raise CliError(f"{option} {path}: is a folder, not a file", "name a file")
         if path.exists() and not os.access(path, os.W_OK):
             raise CliError(f"{option} {path}: the file is not writable", "choose another name")
-    wanted = [*folders.items(), *((option, path.parent) for option, path in files.items())]
+    wanted = [*wanted_folders.items(), *((option, path.parent) for option, path in wanted_files.items())]
     for option, folder in wanted:
         _nothing_in_the_way(option, folder)
     for option, folder in wanted:

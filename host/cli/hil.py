@@ -8,8 +8,17 @@ import json
 import sys
 from pathlib import Path
 
-from .common import (EXIT_CHECK_FAILED, EXIT_ENVIRONMENT, EXIT_OK, CliError, add_command, load_scenario, number,
-                     prepare_outputs, progress_bar)
+from .common import (
+    EXIT_CHECK_FAILED,
+    EXIT_ENVIRONMENT,
+    EXIT_OK,
+    CliError,
+    add_command,
+    load_scenario,
+    number,
+    prepare_outputs,
+    progress_bar,
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

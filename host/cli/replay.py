@@ -8,8 +8,16 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import (EXIT_OK, TABLE_FORMATS, CliError, add_command, add_format_option, load_scenario,
-                     prepare_outputs, progress_bar)
+from .common import (
+    EXIT_OK,
+    TABLE_FORMATS,
+    CliError,
+    add_command,
+    add_format_option,
+    load_scenario,
+    prepare_outputs,
+    progress_bar,
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

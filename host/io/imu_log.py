@@ -30,15 +30,16 @@ added.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator
+from typing import Any
 
 import numpy as np
 
 from ..sim import units
 from .navigation import NavStates
-from .table import TableError, read_arrow
+from .table import TableError
 from .vocabulary import UNITS, to_si
 
 CAN_LOG_SUFFIXES = (".log", ".asc", ".blf", ".trc", ".mf4")
@@ -83,7 +84,7 @@ class ImuLog:
     counts: dict[str, int] = field(default_factory=dict)
 
     def chunks(self) -> Iterator[ImuChunk]:
-        yield from self._chunks
+        yield from self._chunks or ()
 
 
 def _is_can_csv(path: Path) -> bool:
@@ -225,7 +226,7 @@ def _open_table_log(path: Path, s, chunk_rows: int) -> ImuLog:
     cols = arrays(first)
     if encoder_col is not None:
         log.initial_encoder_rad = float(_encoder_rad(cols[encoder_col][:1], encoder_col)[0])
-    state = {"step": 1, "row": 1, "last_t": None, "skip": bool(cols["time_s"].size and cols["time_s"][0] == 0.0)}
+    state: dict[str, Any] = {"step": 1, "row": 1, "last_t": None, "skip": bool(cols["time_s"].size and cols["time_s"][0] == 0.0)}
     if state["skip"]:
         log.notes.append("the row at time_s = 0 is the start (its encoder reading starts the navigation)")
 

@@ -8,8 +8,8 @@ States come in SI (NavStates); tables go out in the columns' units
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 import numpy as np
 
@@ -37,22 +37,28 @@ class NavStates:
             self.c_b_n = dcm_b_n_from_euler(self.roll_rad, self.pitch_rad, self.yaw_rad)
 
     @classmethod
-    def from_solutions(cls, solutions: np.ndarray) -> "NavStates":
+    def from_solutions(cls, solutions: np.ndarray) -> NavStates:
         """The core's solutions (core.SOLUTION_DTYPE)."""
         return cls(solutions["latitude_rad"], solutions["longitude_rad"], solutions["height_m"],
                    solutions["velocity_enu_mps"], solutions["roll_rad"], solutions["pitch_rad"], solutions["yaw_rad"],
                    quat_to_dcm(solutions["q_b_n"]))
 
     @classmethod
-    def from_truth(cls, truth) -> "NavStates":
+    def from_truth(cls, truth) -> NavStates:
         """A trajectory's TruthState."""
         return cls(truth.latitude_rad, truth.longitude_rad, truth.height_m, truth.velocity_enu,
                    truth.roll_rad, truth.pitch_rad, truth.yaw_rad, truth.c_b_n)
 
-    def take(self, index) -> "NavStates":
+    @property
+    def dcm(self) -> np.ndarray:
+        """C_b_n, (n, 3, 3): given, or made from the Euler angles in __post_init__."""
+        assert self.c_b_n is not None
+        return self.c_b_n
+
+    def take(self, index) -> NavStates:
         return NavStates(self.latitude_rad[index], self.longitude_rad[index], self.height_m[index],
                          self.velocity_enu_mps[index], self.roll_rad[index], self.pitch_rad[index],
-                         self.yaw_rad[index], self.c_b_n[index])
+                         self.yaw_rad[index], self.dcm[index])
 
 
 def wrap_pi(angle_rad):
@@ -79,7 +85,7 @@ def error_table(time_s, estimate: NavStates, truth: NavStates) -> dict[str, np.n
     pos = earth.position_error_m(estimate.latitude_rad, estimate.longitude_rad, estimate.height_m,
                                  truth.latitude_rad, truth.longitude_rad, truth.height_m).reshape(-1, 3)
     vel = (np.asarray(estimate.velocity_enu_mps) - np.asarray(truth.velocity_enu_mps)).reshape(-1, 3)
-    phi = attitude_error_n(estimate.c_b_n, truth.c_b_n).reshape(-1, 3) / ARCMIN
+    phi = attitude_error_n(estimate.dcm, truth.dcm).reshape(-1, 3) / ARCMIN
     heading = wrap_pi(np.asarray(estimate.yaw_rad) - np.asarray(truth.yaw_rad)).reshape(-1) / ARCMIN
     return {
         "time_s": np.asarray(time_s, dtype=float).reshape(-1),

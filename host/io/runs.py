@@ -15,9 +15,9 @@ if the run fails, so a folder holds a whole run or nothing.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -79,7 +79,7 @@ class RunRecorder:
         for w in self.writers.values():
             w.abort()
 
-    def __enter__(self) -> "RunRecorder":
+    def __enter__(self) -> RunRecorder:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:

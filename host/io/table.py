@@ -23,9 +23,10 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -64,7 +65,7 @@ class TableWriter:
         self.frame, self.definition = frame, definition
         self.rows = 0
         self._csv = None
-        self._parquet = None
+        self._parquet: Any = None  # pyarrow.parquet.ParquetWriter once the first rows come
         self._closed = False
         self._decimals = [decimals(self.resolution[n]) if self.resolution[n] > 0 else None for n in self.names]
         self.stem.parent.mkdir(parents=True, exist_ok=True)
@@ -169,7 +170,7 @@ class TableWriter:
         self._closed = True
         return {}
 
-    def __enter__(self) -> "TableWriter":
+    def __enter__(self) -> TableWriter:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:

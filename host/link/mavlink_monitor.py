@@ -65,7 +65,7 @@ class MavlinkMonitor:
         while not self._stop.is_set():
             try:
                 data, sender = self.sock.recvfrom(65536)
-            except socket.timeout:
+            except TimeoutError:
                 continue
             except OSError:
                 return

@@ -19,7 +19,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from . import imu, simulation
-from .imu import GM_UPDATE_S, INT32_MAX, _GL_W, _GL_X, body_rate_and_specific_force, moving_increments
+from .imu import _GL_W, _GL_X, GM_UPDATE_S, INT32_MAX, body_rate_and_specific_force, moving_increments
 from .scenario import Scenario, TriadConfig, TurntableConfig
 from .simulation import SimChunk
 from .trajectory import Trajectory

@@ -175,7 +175,7 @@ class Scenario:
     def n_steps(self) -> int:
         return int(round(self.duration_s * self.rate_hz))
 
-    def with_errors_off(self) -> "Scenario":
+    def with_errors_off(self) -> Scenario:
         """The same scenario with perfect sensors and encoder."""
         return replace(
             self,

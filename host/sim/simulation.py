@@ -9,9 +9,9 @@ steps that are multiples of `output_every`.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 
@@ -19,7 +19,6 @@ from .imu import IdealIncrements, make_triads
 from .scenario import Scenario
 from .trajectory import TruthState, make_trajectory
 from .turntable import Encoder, SchemePlan, TurntableState, propagate_from
-
 
 # Below this many steps a chunk is measured in one thread (handing work to
 # the worker costs more than it saves).

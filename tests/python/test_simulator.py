@@ -10,14 +10,21 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from rins.sil import run_sil
 from rins.sim import earth, units
-from rins.sim.imu import make_triads
 from rins.sim.rotations import dcm_b_s
 from rins.sim.scenario import Scenario, TrajectoryConfig, TriadConfig, TurntableConfig
 from rins.sim.simulation import Simulation
-from rins.sim.turntable import (CommandFollower, Command, MODE_RATE, SchemePlan, TurntableState, angle_at,
-                                plan_move, propagate)
-from rins.sil import run_sil
+from rins.sim.turntable import (
+    MODE_RATE,
+    Command,
+    CommandFollower,
+    SchemePlan,
+    TurntableState,
+    angle_at,
+    plan_move,
+    propagate,
+)
 
 D = units.DEG
 

@@ -40,10 +40,10 @@ def main() -> int:
     try:
         verdict["vcan"] = ensure_vcan0()
         import numpy as np
+        from test_hil import sil_telemetry
 
         from rins.link.hil import HilOptions, run_hil
         from rins.sim import scenario as sc
-        from test_hil import sil_telemetry
 
         s = replace(sc.load(REPO / "scenarios" / "paper" / "scheme3.toml"), duration_s=60.0 * minutes)
         t0 = time.monotonic()

@@ -37,7 +37,7 @@ _EXPORTS = {
     "errors": ("HilError", "BusUnavailable"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
-__all__ = sorted(_MODULE_OF)
+__all__ = sorted(_MODULE_OF)  # noqa: PLE0605 -- the lazily imported names, listed once in _MODULE_OF
 
 
 def __getattr__(name: str):
