@@ -14,7 +14,7 @@ Exit codes:
     2     usage or bad input: an argument, a scenario file, an output path
     3     environment: a missing build (make all), no SocketCAN or no such CAN
           interface, a port in use, the firmware process failing, other OS errors
-    130   interrupted (Ctrl-C)
+    130   interrupted (Ctrl-C); a run's outputs so far are kept, marked incomplete
     141   stdout closed early (e.g. `rins analyze oa | head -1`): output cut short, quietly
 
 An unexpected exception still shows its traceback: it is a bug.
@@ -258,8 +258,9 @@ def run_guarded(build_parser: Callable[[], Parser], argv: list[str] | None) -> i
     except CliError as exc:
         _say(exc.line(prog))
         return exc.exit_code
-    except KeyboardInterrupt:
-        _say(f"{prog}: interrupted")
+    except KeyboardInterrupt as exc:
+        kept = getattr(exc, "__notes__", None)  # what was kept (host/io/runs.RunRecorder)
+        _say(f"{prog}: interrupted" + (f" ({'; '.join(kept)})" if kept else ""))
         return EXIT_INTERRUPTED
     except BrokenPipeError:
         # The reader went away (`| head`): what is left to write goes nowhere

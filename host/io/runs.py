@@ -9,7 +9,9 @@ layer) `rins hil` -- and reading any run folder back for plots.
 
 RunRecorder streams the tables chunk by chunk (bounded memory but for the
 error figures the summary needs: 11 numbers an output) and removes them all
-if the run fails, so a folder holds a whole run or nothing.
+if the run fails, so a folder holds a whole run or nothing -- but for an
+interrupted run (Ctrl-C), whose outputs so far are kept, every table and
+run.json marked complete = false.
 """
 
 from __future__ import annotations
@@ -67,10 +69,18 @@ class RunRecorder:
         """The run's figures (navigation.SUMMARY_KEYS), None without a truth."""
         return summarise(self.errors(), self.resolution) if self._errors else None
 
-    def finish(self, extra: Mapping | None = None) -> dict:
+    def finish(self, extra: Mapping | None = None, complete: bool = True) -> dict:
         """Closes the tables, writes run.json; returns its contents."""
-        files = {t: {k: v.name for k, v in w.close().items()} for t, w in self.writers.items()}
-        run = {"format": RUN_FORMAT, **self.metadata, "summary": self.summary(), "tables": files, **(extra or {})}
+        # An interrupted run: every table cut to the rows they all have (one can be a chunk ahead).
+        common = None if complete else min((w.whole_rows() for w in self.writers.values()), default=0)
+        closed = {t: (w.close() if complete else w.abort(keep=True, max_rows=common)) for t, w in self.writers.items()}
+        if not complete and "errors" in self.writers:  # the summary of the rows the error table kept
+            kept = self.writers["errors"].rows
+            errors = self.errors()
+            self._errors = [{k: v[:kept] for k, v in errors.items()}] if kept else []
+        files = {t: {k: v.name for k, v in f.items()} for t, f in closed.items()}
+        run = {"format": RUN_FORMAT, **self.metadata, "complete": complete, "summary": self.summary(), "tables": files,
+               **(extra or {})}
         if self.out_dir is not None:
             (self.out_dir / "run.json").write_text(json.dumps(run, indent=2, default=str) + "\n")
         return run
@@ -83,7 +93,14 @@ class RunRecorder:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is not None:
+        if exc_type is None:
+            return
+        rows = max((w.rows for w in self.writers.values()), default=0)
+        if issubclass(exc_type, KeyboardInterrupt) and rows:
+            summary = self.finish(complete=False)["summary"]  # what the user stopped is theirs: kept, marked so
+            what = f"the first {summary['duration_s']:g} s" if summary else f"{rows} outputs"
+            exc.add_note(f"{what} kept in {self.out_dir}, marked incomplete")
+        else:
             self.abort()
 
 

@@ -103,6 +103,26 @@ class TableWriter:
             self._write_parquet(data)
         self.rows += n
 
+    def whole_rows(self, max_rows: int | None = None) -> int:
+        """After an interruption, which can fall inside a write or between a
+        write and the count: the CSV cut after its last whole line (and after
+        max_rows rows), the row count taken from what is on disk; returns it."""
+        if self._closed or "csv" not in self.formats:
+            return self.rows
+        if self._csv is not None:
+            self._csv.close()
+            self._csv = None
+        path = self._partial("csv")
+        data = path.read_bytes()
+        lines = data[:data.rfind(b"\n") + 1].splitlines(keepends=True)  # the header first
+        if max_rows is not None:
+            lines = lines[:max_rows + 1]
+        whole = b"".join(lines)
+        if whole != data:
+            path.write_bytes(whole)
+        self.rows = max(len(lines) - 1, 0)
+        return self.rows
+
     @staticmethod
     def _rounded(name: str, places: int | None, values) -> np.ndarray:
         x = np.asarray(values, dtype=float).reshape(-1)
@@ -154,12 +174,14 @@ class TableWriter:
         """Renames the files into place and writes the sidecar; returns {format: path}."""
         return self._finish(complete=True)
 
-    def abort(self, keep: bool = False) -> dict[str, Path]:
+    def abort(self, keep: bool = False, max_rows: int | None = None) -> dict[str, Path]:
         """After a failure: the partial files removed, or with keep=True kept
-        under their names with complete = false in the sidecar."""
+        under their names with complete = false in the sidecar (the CSV cut
+        to whole rows, at most max_rows of them)."""
         if self._closed:
             return {}
         if keep:
+            self.whole_rows(max_rows)
             return self._finish(complete=False)
         if self._csv is not None:
             self._csv.close()

@@ -6,7 +6,9 @@ user would, in a fresh folder (so a default output folder would show)."""
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -223,24 +225,60 @@ def test_a_scenario_with_a_utf8_byte_order_mark_is_accepted(tmp_path):
     assert "'with BOM'" in bom.stdout
 
 
-def test_ctrl_c_during_sil_is_one_line_and_130(tmp_path):
+def _interrupted_sil(tmp_path: Path, wait_for) -> subprocess.CompletedProcess:
+    """rins sil on the 24 h scheme 3, SIGINT once wait_for() holds."""
     # SIGINT back to its default in the child, whatever this process inherited
     # (a background job ignores it, and Python then would too).
     proc = subprocess.Popen(RINS + ["sil", S3, "--out", str(tmp_path / "out")], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, cwd=tmp_path,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    maps = Path(f"/proc/{proc.pid}/maps")
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and "librins.so" not in maps.read_text():
-        time.sleep(0.05)  # until the navigation core is loaded: the run has started
-    assert "librins.so" in maps.read_text()
-    time.sleep(0.3)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and proc.poll() is None and not wait_for(proc):
+        time.sleep(0.02)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=30)
-    assert proc.returncode == INTERRUPTED
-    assert stderr == "rins sil: interrupted\n"
-    assert stdout == ""
-    assert not list((tmp_path / "out").iterdir())  # created before the run, nothing written into it
+    return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
+
+
+def test_ctrl_c_before_the_first_output_is_one_line_and_130_and_leaves_nothing(tmp_path):
+    def core_loaded(proc) -> bool:  # the navigation core is loaded and the run under way
+        if "librins.so" not in Path(f"/proc/{proc.pid}/maps").read_text():
+            return False
+        time.sleep(0.3)
+        return True
+
+    r = _interrupted_sil(tmp_path, core_loaded)
+    assert r.returncode == INTERRUPTED
+    if r.stderr != "rins sil: interrupted\n":  # the first chunk beat the signal: then it must have been kept
+        assert r.stderr.startswith("rins sil: interrupted (the first ") and r.stderr.count("\n") == 1
+        return
+    assert r.stdout == ""
+    out = tmp_path / "out"
+    assert not (out.exists() and list(out.iterdir()))  # nothing written (the folder made, or not yet)
+
+
+def test_ctrl_c_keeps_the_run_so_far_marked_incomplete(tmp_path):
+    out = tmp_path / "out"
+    def rows_written(proc) -> bool:  # the header and at least one chunk of rows
+        partial = out / "errors.csv.partial"
+        return partial.exists() and partial.read_text().count("\n") > 1
+
+    r = _interrupted_sil(tmp_path, rows_written)
+    assert r.returncode == INTERRUPTED and r.stdout == ""
+    line = re.fullmatch(r"rins sil: interrupted \(the first ([0-9.]+) s kept in (\S+), marked incomplete\)\n", r.stderr)
+    assert line, r.stderr
+    assert not list(out.glob("*.partial"))
+    run = json.loads((out / "run.json").read_text())
+    assert run["complete"] is False
+    kept_s = float(line.group(1))
+    assert 0 < kept_s < 24 * 3600 and run["summary"]["duration_s"] == pytest.approx(kept_s)
+    for table in ("errors", "navigation", "truth"):
+        sidecar = json.loads((out / f"{table}.json").read_text())
+        assert sidecar["complete"] is False
+        rows = (out / f"{table}.csv").read_text().splitlines()
+        assert len(rows) - 1 == sidecar["rows"] > 0  # header + every row the sidecar counts, none cut in half
+        assert float(rows[-1].split(",")[0]) == pytest.approx(kept_s)  # the last row is the summary's last instant
 
 
 def test_a_closed_stdout_is_quiet():
