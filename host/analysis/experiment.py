@@ -28,11 +28,12 @@ import json
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..batch.execute import RunFailure, Task, error_line, run_tasks, spec_task
-from ..batch.runs import RunOutcome, RunSpec, execute_run
+from ..batch.runs import ATTITUDE_KEYS, RunOutcome, RunSpec, execute_run
 from ..sim import scenario as sc
 from ..sim.units import NMI
 from . import report
@@ -87,6 +88,7 @@ class CaseResult:
     dv_h_max_mps: float
     samples_rejected: int = 0
     alignment: dict | None = None  # self-aligned cases: alignment_record()
+    attitude: dict[str, float] = field(default_factory=dict)  # batch.runs.ATTITUDE_KEYS: heading, tilt (arcmin)
 
 
 def variant_scenario(base: sc.Scenario, model: str, gyro: str) -> sc.Scenario:
@@ -103,6 +105,12 @@ def _zero_triad(t: sc.TriadConfig) -> sc.TriadConfig:
                    noise=(0.0,) * 3, random_walk=(0.0,) * 3, bias_instability=(0.0,) * 3)
 
 
+def _only_axis(values: tuple[float, float, float], axis: int) -> tuple[float, float, float]:
+    """The values with every axis but one zeroed."""
+    x, y, z = (v if k == axis else 0.0 for k, v in enumerate(values))
+    return x, y, z
+
+
 def budget_sources(s: sc.Scenario) -> list[tuple[str, sc.Scenario]]:
     """Every error source of a scenario alone (all others off)."""
     quiet = replace(s, gyro=_zero_triad(s.gyro), accel=_zero_triad(s.accel),
@@ -110,14 +118,12 @@ def budget_sources(s: sc.Scenario) -> list[tuple[str, sc.Scenario]]:
     out = []
     for i in range(3):
         if s.gyro.bias[i]:
-            b = [0.0] * 3
-            b[i] = s.gyro.bias[i]
-            out.append((f"gyro {i + 1} drift", replace(quiet, gyro=replace(quiet.gyro, bias=tuple(b)))))
+            gyro_bias = _only_axis(s.gyro.bias, i)
+            out.append((f"gyro {i + 1} drift", replace(quiet, gyro=replace(quiet.gyro, bias=gyro_bias))))
     for i in range(3):
         if s.accel.bias[i]:
-            b = [0.0] * 3
-            b[i] = s.accel.bias[i]
-            out.append((f"accel {i + 1} bias", replace(quiet, accel=replace(quiet.accel, bias=tuple(b)))))
+            accel_bias = _only_axis(s.accel.bias, i)
+            out.append((f"accel {i + 1} bias", replace(quiet, accel=replace(quiet.accel, bias=accel_bias))))
     for name, triad_name, field_name in (
         ("gyro scale factor", "gyro", "scale_factor"), ("accel scale factor", "accel", "scale_factor"),
         ("gyro misalignment", "gyro", "misalignment_rad"), ("accel misalignment", "accel", "misalignment_rad"),
@@ -138,6 +144,7 @@ def self_aligned_scenario(primary: sc.Scenario) -> sc.Scenario:
     """The primary variant started by self-alignment: the documented plan,
     then the same free-navigation time as the given-attitude run."""
     a = sc.load(SELF_ALIGNED_PLAN_SCENARIO).alignment
+    assert a is not None, f"{SELF_ALIGNED_PLAN_SCENARIO} has an [alignment] plan"
     return replace(primary, alignment=a, duration_s=primary.duration_s + a.coarse_time_s + a.fine_time_s)
 
 
@@ -185,8 +192,8 @@ def case_spec(case: Case) -> RunSpec:
 def case_result(case: Case, outcome: RunOutcome) -> CaseResult:
     m = outcome.metrics
     table = {k: m[k] for k in TABLE_KEYS}
-    return CaseResult(case, table, outcome.series, outcome.wall_s, m["dP_h_max_nmi"], m["dV_h_max_mps"],
-                      m["samples_rejected"], outcome.alignment)
+    return CaseResult(case, table, outcome.series or {}, outcome.wall_s, m["dP_h_max_nmi"], m["dV_h_max_mps"],
+                      int(m["samples_rejected"]), outcome.alignment, {k: m[k] for k in ATTITUDE_KEYS})
 
 
 def run_case(case: Case) -> CaseResult:
@@ -284,6 +291,15 @@ def run_experiment(client, duration_s: float | None = None, runs: int = 3, budge
 # ------------------------------------------------------------------ outputs
 
 
+PAPER_DURATION_S = 24 * 3600.0
+
+
+def comparability_note(exp: ExperimentResult) -> str | None:
+    """What keeps the table from the paper's (a run of another length), or None."""
+    duration = next(iter(exp.results.values())).case.scenario.duration_s if exp.results else PAPER_DURATION_S
+    return report.duration_caveat(duration, PAPER_DURATION_S)
+
+
 def _paper_dict(scheme: str) -> dict[str, float]:
     return dict(zip(TABLE_KEYS, PAPER_TABLE2[scheme]))
 
@@ -300,8 +316,9 @@ def summary_json(exp: ExperimentResult) -> list[dict]:
     out = []
     for scheme in SCHEMES:
         primary = exp.results[main_key(scheme, *PRIMARY)]
-        entry = {"scheme": SCHEME_TITLES[scheme], "variant": f"{PRIMARY[0]} model, {PRIMARY[1]} gyros"}
+        entry: dict[str, Any] = {"scheme": SCHEME_TITLES[scheme], "key": scheme, "variant": f"{PRIMARY[0]} model, {PRIMARY[1]} gyros"}
         entry.update(primary.table)
+        entry.update(primary.attitude)  # not in the paper's Table 2: the key figure of a rotating INS all the same
         entry["paper"] = _paper_dict(scheme)
         mc = [primary] + [r for r in exp.results.values() if r.case.scheme == scheme and r.case.purpose == "mc"]
         entry["monte_carlo"] = {
@@ -314,7 +331,7 @@ def summary_json(exp: ExperimentResult) -> list[dict]:
             entry["without_gyro_scale_factor"] = dict(no_sf.table)
         aligned = exp.results.get(f"{scheme}/self-aligned")
         if aligned is not None:
-            entry["self_aligned"] = {**aligned.table, "alignment": aligned.alignment}
+            entry["self_aligned"] = {**aligned.table, **aligned.attitude, "alignment": aligned.alignment}
         entry["variants"] = []
         for model in MODELS:
             for gyro in GYRO_VARIANTS:
@@ -323,7 +340,7 @@ def summary_json(exp: ExperimentResult) -> list[dict]:
                     continue
                 r = exp.results[key]
                 em = exp.error_model.get(key, {}).get("table", {})
-                entry["variants"].append({"model": model, "gyros": gyro, **r.table,
+                entry["variants"].append({"model": model, "gyros": gyro, **r.table, **r.attitude,
                                           "error_model": em})
         out.append(entry)
     return out
@@ -335,7 +352,7 @@ def budget_rows(exp: ExperimentResult, scheme: str) -> list[dict]:
     rows = []
     for r in exp.results.values():
         if r.case.scheme == scheme and r.case.purpose == "budget":
-            row = {"source": r.case.source, "dP_h_max_nmi": r.dp_h_max_nmi, "dV_h_max_mps": r.dv_h_max_mps}
+            row: dict[str, Any] = {"source": r.case.source, "dP_h_max_nmi": r.dp_h_max_nmi, "dV_h_max_mps": r.dv_h_max_mps}
             if r.case.source in linear:
                 row["eq9_dP_h_max_nmi"] = linear[r.case.source]["dP_h_max_nmi"]
                 row["eq9_dV_h_max_mps"] = linear[r.case.source]["dV_h_max_mps"]
@@ -350,7 +367,7 @@ def agreement(exp: ExperimentResult) -> list[dict]:
     rows = []
     for key, em in exp.error_model.items():
         r = exp.results[key]
-        row = {"case": key}
+        row: dict[str, Any] = {"case": key}
         for k in ("dPe_max_nmi", "dPn_max_nmi", "dVe_max_mps", "dVn_max_mps"):
             row[k] = r.table[k]
             row[f"eq9_{k}"] = em["table"][k]

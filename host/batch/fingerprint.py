@@ -20,7 +20,7 @@ class Fingerprint:
     python_sha256: str  # of the rins sources the numbers come from (NUMERIC_SOURCES)
     library_path: str = ""  # where it was found (for messages only; not compared)
 
-    def differences(self, other: "Fingerprint") -> list[str]:
+    def differences(self, other: Fingerprint) -> list[str]:
         """What differs from `other`, in words (empty: the same)."""
         out = []
         if self.library_sha256 != other.library_sha256:

@@ -57,7 +57,8 @@ class ParsedStream:
 
     def texts(self) -> list[str]:
         """STATUSTEXT lines, a chunked one (MAVLink 2 id / chunk_seq) joined as a GCS shows it."""
-        out, pending = [], {}
+        out: list[str] = []
+        pending: dict[tuple, list[str]] = {}
         for m in self.of_type("STATUSTEXT"):
             key = (m.get_srcSystem(), m.get_srcComponent(), m.id)
             if m.id == 0:
@@ -167,7 +168,7 @@ class MavlinkMonitor:
         self.last_sender = sender
         if self.firmware is None:
             self.firmware = sender
-        if self.gcs_sock is not None:
+        if self.gcs_sock is not None and self.gcs is not None:
             try:
                 self.gcs_sock.sendto(data, self.gcs)
                 self.forwarded["to_gcs"] += 1

@@ -6,8 +6,8 @@ bytes exactly as they were on the wire (signature included)."""
 from __future__ import annotations
 
 import struct
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 from pymavlink.dialects.v20 import common as mavlink2
 

@@ -45,8 +45,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         rc = can_udp_take_datagram(link, length, (flags & 1u) != 0u, (flags & 2u) == 0u);
         FUZZ_CONTRACT(rc == RX_LOADED || rc == RX_DROPPED);
         /* counted once, in one place */
-        FUZZ_CONTRACT((link->stats.rx_datagrams - before.rx_datagrams) + (link->stats.rx_malformed - before.rx_malformed) +
-                          (link->stats.rx_foreign - before.rx_foreign) == 1u);
+        FUZZ_CONTRACT(1u == (link->stats.rx_datagrams - before.rx_datagrams) +
+                                (link->stats.rx_malformed - before.rx_malformed) +
+                                (link->stats.rx_foreign - before.rx_foreign));
         FUZZ_CONTRACT((link->stats.rx_foreign - before.rx_foreign == 1u) == ((flags & 2u) != 0u));
         if (rc == RX_LOADED) {
             FUZZ_CONTRACT(announced > 0u && link->stats.rx_datagrams == before.rx_datagrams + 1u);

@@ -16,18 +16,18 @@ from pathlib import Path
 import can
 import numpy as np
 import pytest
+from fw_parameters import PARAMETERS
 from pymavlink.dialects.v20 import common as mavlink2
 
-from fw_parameters import PARAMETERS
 from rins import core
+from rins.analysis.alignment import summarise_alignment
+from rins.calib import calfile
 from rins.link import dbc
 from rins.link.hil import HilOptions, parse_injection, run_hil
 from rins.link.mavlink_monitor import MavlinkMonitor
-from rins.analysis.alignment import summarise_alignment
-from rins.calib import calfile
 from rins.sil import ins_config, nav_config, run_sil
-from rins.sim.installation import measurement_matrix
 from rins.sim import scenario as sc
+from rins.sim.installation import measurement_matrix
 from rins.sim.simulation import Simulation
 
 REPO = Path(__file__).resolve().parents[2]

@@ -102,8 +102,7 @@ static void announce(fw_app_t *app, fw_outbox_t *out, const rins_ins_status_t *s
         fw_app_text(app, out, FW_SEVERITY_NOTICE, text);
         (void)snprintf(text, sizeof text, "align tilt sigma %.4g arcsec, %s", st->tilt_sigma_rad * FW_ARCSEC_PER_RAD,
                        end_of_fine(st->flags));
-        fw_app_text(app, out, ((st->flags & RINS_ALIGN_FLAG_FINE_TIMEOUT) != 0u) ? FW_SEVERITY_WARNING
-                                                                                 : FW_SEVERITY_NOTICE,
+        fw_app_text(app, out, ((st->flags & RINS_ALIGN_FLAG_FINE_TIMEOUT) != 0u) ? FW_SEVERITY_WARNING : FW_SEVERITY_NOTICE,
                     text);
         if ((st->flags & RINS_ALIGN_FLAG_FILTER_RUNNING) != 0u) {
             fw_app_text(app, out, FW_SEVERITY_INFO, "align: damped, the filter keeps running");
