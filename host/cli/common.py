@@ -282,7 +282,12 @@ def progress_bar(total: int | None, description: str, unit: str = "step", disabl
     None: a count without an end (a log of unknown length)."""
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=description, unit=unit, unit_scale=total is None or total >= 10_000, leave=False,
+    class Bar(tqdm):
+        def update(self, n=1):
+            raise_if_interrupted()  # each step of a run is a point where a lost Ctrl-C takes effect
+            return super().update(n)
+
+    return Bar(total=total, desc=description, unit=unit, unit_scale=total is None or total >= 10_000, leave=False,
                 disable=True if disable else None, dynamic_ncols=True, mininterval=0.5)
 
 
@@ -296,6 +301,31 @@ def _os_error_text(exc: OSError) -> str:
     return str(exc.strerror or exc) if exc.errno is not None else str(exc)
 
 
+_SIGINT_SEEN: list[int] = []  # one entry per Ctrl-C during the command
+
+
+def _on_sigint(signum, frame) -> None:
+    """Python's own SIGINT handler, and a note of it: a KeyboardInterrupt
+    raised inside a ctypes callback (llvmlite's, while numba compiles) is
+    printed and dropped by ctypes, and the run would go on as if there had
+    been no Ctrl-C."""
+    _SIGINT_SEEN.append(signum)
+    raise KeyboardInterrupt
+
+
+def _unraisable(info) -> None:
+    """sys.unraisablehook: the KeyboardInterrupt a callback dropped is not
+    printed (it is noted, and raised again by raise_if_interrupted)."""
+    if not isinstance(info.exc_value, KeyboardInterrupt):
+        sys.__unraisablehook__(info)
+
+
+def raise_if_interrupted() -> None:
+    """Raises the KeyboardInterrupt of a Ctrl-C that was lost on its way."""
+    if _SIGINT_SEEN:
+        raise KeyboardInterrupt
+
+
 def _say(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
 
@@ -303,7 +333,26 @@ def _say(line: str) -> None:
 def run_guarded(build_parser: Callable[[], Parser], argv: list[str] | None) -> int:
     """Parses argv and runs the command; every failure a user can act on
     becomes one line and an exit code (table above)."""
+    import signal
+    import threading
+
     argv = sys.argv[1:] if argv is None else list(argv)
+    # Ctrl-C as Python has it, noted (_on_sigint); left alone where it is ignored (a background job) or taken over
+    noting = threading.current_thread() is threading.main_thread() and \
+        signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    if noting:
+        signal.signal(signal.SIGINT, _on_sigint)
+        sys.unraisablehook = _unraisable
+    try:
+        return _run_command(build_parser, argv)
+    finally:
+        if noting:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+            sys.unraisablehook = sys.__unraisablehook__
+        _SIGINT_SEEN.clear()
+
+
+def _run_command(build_parser: Callable[[], Parser], argv: list[str]) -> int:
     prog = "rins"
     try:
         try:
