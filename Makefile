@@ -1,11 +1,12 @@
 # rins — build, test, run and benchmark.
 #
 #   make run     the paper's 24 h experiment on defaults (results in out/)
-#   make test    every test (C unit tests with gcc and clang, portability check, sanitizer build,
-#                a short fuzz run, MCU cross-build, Python)
+#   make test    lint, then every test (C unit tests with gcc and clang, portability check, sanitizer
+#                build, a short fuzz run, MCU cross-build, Python)
 #   make all     firmware virtual target + SIL shared library
 #   make fuzz    the libFuzzer targets, FUZZ_SECONDS each (default 60; tests/fuzz)
 #   make bench   benchmarks, one name=value per line
+#   make lint    ruff, mypy (host/) and the clang-format check, pinned in requirements.txt
 #   make mcu     the firmware image for the Cortex-M7 board (QEMU mps2-an500): flash, RAM, per module
 #   make clean   remove build/ and out/   (make distclean also removes .venv)
 #
@@ -93,7 +94,7 @@ $(BUILD)/san/obj/platform/mps2/%: LAYER_INCLUDES = $(APP_INCLUDES) -I$(MPS2_DIR)
 $(BUILD)/obj/core/%: PIC = -fPIC
 
 .PHONY: all test run bench mcu clean distclean deps-build deps-test venv \
-        test-c test-c-clang test-c-san test-py lib check-portable fuzz fuzz-build fuzz-smoke
+        test-c test-c-clang test-c-san test-py lib check-portable fuzz fuzz-build fuzz-smoke lint
 
 all: lib $(BUILD)/rins-fw
 
@@ -322,9 +323,46 @@ fuzz: fuzz-build
 fuzz-smoke: fuzz-build
 	@tests/fuzz/run.sh $(BUILD)/fuzz $(FUZZ_SMOKE_SECONDS) $(FUZZ_TARGETS)
 
+# ------------------------------------------------------------------ lint
+
+# ruff and mypy read their settings from pyproject.toml, clang-format from
+# .clang-format; all three are pinned in requirements.txt.  The C files listed
+# here do not follow .clang-format yet (a formatting pass of their own, when
+# no branch is editing them); every other C file, a new one too, must.
+CLANG_FORMAT_PENDING := \
+  firmware/include/rins/rins_compensation.h \
+  firmware/include/rins/rins_earth.h \
+  firmware/include/rins/rins_ins.h \
+  firmware/include/rins/rins_nav.h \
+  firmware/src/app/fw_app_params.c \
+  firmware/src/app/fw_app_params_align.c \
+  firmware/src/app/fw_config.c \
+  firmware/src/core/rins_coarse.c \
+  firmware/src/core/rins_kf.c \
+  firmware/src/core/rins_libm.c \
+  firmware/src/core/rins_rotation.c \
+  firmware/src/core/rins_status.c \
+  firmware/src/platform/linux/main.c \
+  firmware/src/platform/linux/rins_can.h \
+  tests/c/test_align.c \
+  tests/c/test_can_codec.c \
+  tests/c/test_can_link_udp.c \
+  tests/c/test_compensation.c \
+  tests/c/test_support.h \
+  tools/dbc_roundtrip.c
+C_SOURCES := $(sort $(wildcard firmware/include/*/*.h firmware/src/*/*.[ch] firmware/src/platform/*/*.[ch] \
+                     tests/c/*.[ch] tests/fuzz/*.[ch] tools/*.[ch]))
+
+lint: $(VENV)/.stamp
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/mypy
+	$(VENV)/bin/clang-format --dry-run --Werror $(filter-out $(CLANG_FORMAT_PENDING),$(C_SOURCES))
+	@echo "lint: ok (clang-format: $(words $(filter-out $(CLANG_FORMAT_PENDING),$(C_SOURCES))) files checked, $(words $(CLANG_FORMAT_PENDING)) pending)"
+
 # ---------------------------------------------------------------- targets
 
 test: deps-test $(VENV)/.stamp
+	@$(MAKE) --no-print-directory lint
 	@$(MAKE) --no-print-directory test-c
 	@$(MAKE) --no-print-directory test-c-clang
 	@$(MAKE) --no-print-directory check-portable

@@ -18,12 +18,13 @@ import math
 import os
 import queue
 import threading
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Callable, Iterator
 
 import numpy as np
 
 from . import core
+from .io.navigation import wrap_pi
 from .sim import earth
 from .sim.rotations import attitude_error_n, dcm_b_s, quat_to_dcm
 from .sim.scenario import AlignmentConfig, Scenario, TriadConfig
@@ -80,7 +81,7 @@ def nav_config(scenario: Scenario, initial_encoder_rad: float) -> core.NavConfig
         cfg.velocity_enu_mps[0] = t.speed_mps * math.sin(t.course_rad)
         cfg.velocity_enu_mps[1] = t.speed_mps * math.cos(t.course_rad)
         cfg.velocity_enu_mps[2] = t.heave_amplitude_m * 2 * math.pi / t.heave_period_s
-    elif s.trajectory.kind == "moored":
+    elif s.trajectory.kind in ("moored", "motion"):
         v0 = make_trajectory(s.initial, s.trajectory, s.duration_s).state(0.0).velocity_enu
         for k in range(3):
             cfg.velocity_enu_mps[k] = float(v0[k])
@@ -172,6 +173,7 @@ class SilResult:
     velocity_error_enu_mps: np.ndarray  # (n, 3)
     attitude_error_n_rad: np.ndarray  # (n, 3) vehicle attitude error (phi, ENU)
     imu_attitude_error_n_rad: np.ndarray  # (n, 3) s-frame attitude error
+    heading_error_rad: np.ndarray  # (n,) vehicle yaw estimate - truth, wrapped to (-pi, pi] (host/io's heading)
     solutions: np.ndarray  # structured, core.SOLUTION_DTYPE
     samples_rejected: int
     encoder_rejected: int
@@ -200,7 +202,8 @@ def chunk_errors(chunk: SimChunk, solutions: np.ndarray) -> tuple[np.ndarray, ..
     att = attitude_error_n(c_b_n_est, tr.c_b_n)
     c_s_n_true = tr.c_b_n @ np.swapaxes(dcm_b_s(chunk.theta_rad), -1, -2)
     imu_att = attitude_error_n(quat_to_dcm(solutions["q_s_n"]), c_s_n_true)
-    return pos, vel, att, imu_att
+    heading = wrap_pi(solutions["yaw_rad"] - tr.yaw_rad)
+    return pos, vel, att, imu_att, heading
 
 
 def available_cores() -> int:
@@ -261,7 +264,7 @@ def run_sil(
     threads = min(3, available_cores()) if threads is None else threads
     sim = Simulation(scenario, chunk_steps=chunk_steps, parallel=threads >= 3)
     nav = core.Ins(ins_config(scenario, sim.initial_encoder_rad))
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("t", "pos", "vel", "att", "imu", "sol", "status")}
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("t", "pos", "vel", "att", "imu", "heading", "sol", "status")}
     rejected = 0
     encoder_rejected = 0
     for chunk in (_ahead(sim) if threads >= 2 else sim):
@@ -271,12 +274,13 @@ def run_sil(
         sol = result.solutions
         if sol.shape[0] != chunk.output_steps.shape[0]:
             raise RuntimeError("core outputs and truth instants are out of step")
-        pos, vel, att, imu = chunk_errors(chunk, sol)
+        pos, vel, att, imu, heading = chunk_errors(chunk, sol)
         parts["t"].append(chunk.output_steps * scenario.step_s)
         parts["pos"].append(pos)
         parts["vel"].append(vel)
         parts["att"].append(att)
         parts["imu"].append(imu)
+        parts["heading"].append(heading)
         parts["sol"].append(sol)
         parts["status"].append(result.statuses)
         if on_chunk is not None:
@@ -296,6 +300,7 @@ def run_sil(
         velocity_error_enu_mps=cat("vel"),
         attitude_error_n_rad=cat("att"),
         imu_attitude_error_n_rad=cat("imu"),
+        heading_error_rad=cat("heading", None),
         solutions=np.concatenate(parts["sol"]) if parts["sol"] else np.zeros(0, core.SOLUTION_DTYPE),
         samples_rejected=rejected,
         encoder_rejected=encoder_rejected,

@@ -188,6 +188,7 @@ def alignment_record(result):
     cut = replace(result, time_s=result.time_s[keep], position_error_enu_m=result.position_error_enu_m[keep],
                   velocity_error_enu_mps=result.velocity_error_enu_mps[keep],
                   attitude_error_n_rad=result.attitude_error_n_rad[keep],
-                  imu_attitude_error_n_rad=result.imu_attitude_error_n_rad[keep], solutions=result.solutions[keep],
+                  imu_attitude_error_n_rad=result.imu_attitude_error_n_rad[keep],
+                  heading_error_rad=result.heading_error_rad[keep], solutions=result.solutions[keep],
                   statuses=result.statuses[keep] if result.statuses is not None else None)
     return record, cut

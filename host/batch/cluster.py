@@ -25,8 +25,8 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 from distributed.diagnostics.plugin import WorkerPlugin
 

@@ -24,10 +24,10 @@ from typing import Any
 import numpy as np
 
 from ..sim import scenario as sc
-from ..sim.units import ARCMIN, NMI
+from ..sim.units import NMI
 from .fingerprint import Fingerprint, require
 
-KEY_VERSION = 1  # bump when what a run measures changes: old results are then not reused
+KEY_VERSION = 2  # bump when what a run measures changes: old results are then not reused
 LABEL_FIELDS = ("name", "description", "path")
 
 # The figures of one run: (column, unit, meaning).  Max |error| over the run
@@ -41,11 +41,15 @@ METRICS = (
     ("dV_h_max_mps", "m/s", "max horizontal velocity error"),
     ("dP_h_max_nmi", "n mile", "max horizontal position error"),
     ("dP_h_end_nmi", "n mile", "horizontal position error at the end"),
-    ("heading_error_max_arcmin", "arcmin", "max |vehicle heading error| (phi_u)"),
+    ("heading_error_max_arcmin", "arcmin", "max |vehicle heading error| (yaw estimate - truth; host/io)"),
+    ("heading_error_end_arcmin", "arcmin", "vehicle heading error at the end"),
+    ("tilt_error_max_arcmin", "arcmin", "max tilt error, hypot(phi_e, phi_n)"),
     ("samples_rejected", "count", "IMU samples the core rejected"),
     ("encoder_rejected", "count", "encoder readings the core rejected"),
     ("saturated_samples", "count", "samples the simulated sensors saturated"),
 )
+# The attitude figures of every run's summary (host/io/navigation.SUMMARY_KEYS) among the METRICS.
+ATTITUDE_KEYS = ("heading_error_max_arcmin", "heading_error_end_arcmin", "tilt_error_max_arcmin")
 
 
 def _jsonable(value: Any) -> Any:
@@ -99,7 +103,13 @@ class RunOutcome:
 
 
 def run_metrics(result) -> dict[str, float]:
-    """The METRICS of a SilResult."""
+    """The METRICS of a SilResult; the attitude ones are those of every run's
+    summary (host/io/navigation.summarise, at the SIL's resolution)."""
+    from ..analysis.report import series_from_result
+    from ..io.navigation import summarise
+    from ..io.vocabulary import SIL_RESOLUTION
+
+    attitude = summarise(series_from_result(result), SIL_RESOLUTION)
     pos, vel = result.position_error_enu_m, result.velocity_error_enu_mps
     m = result.max_abs()
     dp_h = np.hypot(pos[:, 0], pos[:, 1])
@@ -112,7 +122,7 @@ def run_metrics(result) -> dict[str, float]:
         "dV_h_max_mps": float(dv_h.max(initial=0.0)),
         "dP_h_max_nmi": float(dp_h.max(initial=0.0)) / NMI,
         "dP_h_end_nmi": float(dp_h[-1]) / NMI if dp_h.size else 0.0,
-        "heading_error_max_arcmin": float(np.max(np.abs(result.attitude_error_n_rad[:, 2]), initial=0.0)) / ARCMIN,
+        **{k: attitude[k] for k in ATTITUDE_KEYS},
         "samples_rejected": int(result.samples_rejected),
         "encoder_rejected": int(result.encoder_rejected),
         "saturated_samples": int(result.saturated_samples),

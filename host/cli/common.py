@@ -14,7 +14,7 @@ Exit codes:
     2     usage or bad input: an argument, a scenario file, an output path
     3     environment: a missing build (make all), no SocketCAN or no such CAN
           interface, a port in use, the firmware process failing, other OS errors
-    130   interrupted (Ctrl-C)
+    130   interrupted (Ctrl-C); a run's outputs so far are kept, marked incomplete
     141   stdout closed early (e.g. `rins analyze oa | head -1`): output cut short, quietly
 
 An unexpected exception still shows its traceback: it is a bug.
@@ -23,13 +23,15 @@ An unexpected exception still shows its traceback: it is a bug.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
 import tempfile
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import Callable
+from typing import TextIO
 
 EXIT_OK = 0
 EXIT_CHECK_FAILED = 1
@@ -134,6 +136,10 @@ def load_scenario(path: Path, duration: str | None = None):
         raise CliError(str(exc)) from None
     if duration is not None:
         s = replace(s, duration_s=parse_duration(duration, s.rate_hz))
+        try:
+            sc.check_duration(s, f"--duration {duration}")
+        except sc.ScenarioError as exc:
+            raise CliError(str(exc)) from None
     return s
 
 
@@ -166,7 +172,7 @@ def _make_writable_folder(option: str, folder: Path) -> None:
 
 # The locks this process holds on its output folders: open files whose flock
 # the kernel releases when the process ends, however it ends (SIGKILL too).
-_FOLDER_LOCKS: dict[Path, object] = {}
+_FOLDER_LOCKS: dict[Path, TextIO] = {}
 LOCK_NAME = ".rins.lock"
 
 
@@ -227,31 +233,61 @@ def prepare_outputs(folders: dict[str, Path | None] | None = None, files: dict[s
     all first and then created (folders, and the folders of the files) and
     tried for writing -- before any computation, so a bad path costs nothing.
     Each output folder is locked for this run (lock_output_folder)."""
-    folders = {o: p for o, p in (folders or {}).items() if p is not None}
-    files = {o: p for o, p in (files or {}).items() if p is not None}
-    for option, path in files.items():
+    wanted_folders: dict[str, Path] = {o: p for o, p in (folders or {}).items() if p is not None}
+    wanted_files: dict[str, Path] = {o: p for o, p in (files or {}).items() if p is not None}
+    for option, path in wanted_files.items():
         if path.is_dir():
             raise CliError(f"{option} {path}: is a folder, not a file", "name a file")
         if path.exists() and not os.access(path, os.W_OK):
             raise CliError(f"{option} {path}: the file is not writable", "choose another name")
-    wanted = [*folders.items(), *((option, path.parent) for option, path in files.items())]
+    wanted = [*wanted_folders.items(), *((option, path.parent) for option, path in wanted_files.items())]
     for option, folder in wanted:
         _nothing_in_the_way(option, folder)
     for option, folder in wanted:
         _make_writable_folder(option, folder)
-    for option, folder in folders.items():
+    for option, folder in wanted_folders.items():
         lock_output_folder(option, folder)
+
+
+TABLE_FORMATS = {"csv": ("csv",), "parquet": ("parquet",), "both": ("csv", "parquet")}
+
+
+def json_text(obj) -> str:
+    """Strict JSON (what jq and JSON.parse accept): a NaN or infinity -- a
+    singular installation's response, a level without runs -- becomes null."""
+    def clean(x):
+        if isinstance(x, float):
+            return x if math.isfinite(x) else None
+        if isinstance(x, dict):
+            return {k: clean(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [clean(v) for v in x]
+        return x
+    return json.dumps(clean(obj), indent=2, allow_nan=False, default=float)
+
+
+def add_format_option(parser: argparse.ArgumentParser) -> None:
+    """--format of the tables a run writes (docs/outputs.md)."""
+    parser.add_argument("--format", choices=tuple(TABLE_FORMATS), default="csv", dest="table_format",
+                        help="tables as CSV (default), Parquet, or both; a sidecar JSON beside each says what "
+                             "the columns are")
 
 
 # ---------------------------------------------------------------- progress
 
 
-def progress_bar(total: int, description: str, unit: str = "step", disable: bool = False):
+def progress_bar(total: int | None, description: str, unit: str = "step", disable: bool = False):
     """The one progress bar (tqdm, on stderr): off with --no-progress and when
-    stderr is not a terminal (logs, pipes, tests); gone when done."""
+    stderr is not a terminal (logs, pipes, tests); gone when done.  total
+    None: a count without an end (a log of unknown length)."""
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=description, unit=unit, unit_scale=total >= 10_000, leave=False,
+    class Bar(tqdm):
+        def update(self, n=1):
+            raise_if_interrupted()  # each step of a run is a point where a lost Ctrl-C takes effect
+            return super().update(n)
+
+    return Bar(total=total, desc=description, unit=unit, unit_scale=total is None or total >= 10_000, leave=False,
                 disable=True if disable else None, dynamic_ncols=True, mininterval=0.5)
 
 
@@ -265,6 +301,31 @@ def _os_error_text(exc: OSError) -> str:
     return str(exc.strerror or exc) if exc.errno is not None else str(exc)
 
 
+_SIGINT_SEEN: list[int] = []  # one entry per Ctrl-C during the command
+
+
+def _on_sigint(signum, frame) -> None:
+    """Python's own SIGINT handler, and a note of it: a KeyboardInterrupt
+    raised inside a ctypes callback (llvmlite's, while numba compiles) is
+    printed and dropped by ctypes, and the run would go on as if there had
+    been no Ctrl-C."""
+    _SIGINT_SEEN.append(signum)
+    raise KeyboardInterrupt
+
+
+def _unraisable(info) -> None:
+    """sys.unraisablehook: the KeyboardInterrupt a callback dropped is not
+    printed (it is noted, and raised again by raise_if_interrupted)."""
+    if not isinstance(info.exc_value, KeyboardInterrupt):
+        sys.__unraisablehook__(info)
+
+
+def raise_if_interrupted() -> None:
+    """Raises the KeyboardInterrupt of a Ctrl-C that was lost on its way."""
+    if _SIGINT_SEEN:
+        raise KeyboardInterrupt
+
+
 def _say(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
 
@@ -272,7 +333,26 @@ def _say(line: str) -> None:
 def run_guarded(build_parser: Callable[[], Parser], argv: list[str] | None) -> int:
     """Parses argv and runs the command; every failure a user can act on
     becomes one line and an exit code (table above)."""
+    import signal
+    import threading
+
     argv = sys.argv[1:] if argv is None else list(argv)
+    # Ctrl-C as Python has it, noted (_on_sigint); left alone where it is ignored (a background job) or taken over
+    noting = threading.current_thread() is threading.main_thread() and \
+        signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    if noting:
+        signal.signal(signal.SIGINT, _on_sigint)
+        sys.unraisablehook = _unraisable
+    try:
+        return _run_command(build_parser, argv)
+    finally:
+        if noting:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+            sys.unraisablehook = sys.__unraisablehook__
+        _SIGINT_SEEN.clear()
+
+
+def _run_command(build_parser: Callable[[], Parser], argv: list[str]) -> int:
     prog = "rins"
     try:
         try:
@@ -290,8 +370,9 @@ def run_guarded(build_parser: Callable[[], Parser], argv: list[str] | None) -> i
     except CliError as exc:
         _say(exc.line(prog))
         return exc.exit_code
-    except KeyboardInterrupt:
-        _say(f"{prog}: interrupted")
+    except KeyboardInterrupt as exc:
+        kept = getattr(exc, "__notes__", None)  # what was kept (host/io/runs.RunRecorder)
+        _say(f"{prog}: interrupted" + (f" ({'; '.join(kept)})" if kept else ""))
         return EXIT_INTERRUPTED
     except BrokenPipeError:
         # The reader went away (`| head`): what is left to write goes nowhere

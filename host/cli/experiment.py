@@ -9,7 +9,16 @@ import sys
 from pathlib import Path
 
 from .cluster_options import add_cluster_options, check_cluster_options, open_cluster
-from .common import EXIT_CHECK_FAILED, EXIT_OK, CliError, add_command, load_scenario, number, prepare_outputs, progress_bar
+from .common import (
+    EXIT_CHECK_FAILED,
+    EXIT_OK,
+    CliError,
+    add_command,
+    load_scenario,
+    number,
+    prepare_outputs,
+    progress_bar,
+)
 
 STDOUT = Path("-")
 
@@ -58,18 +67,22 @@ def run(args: argparse.Namespace) -> int:
     if args.json == STDOUT:
         print(json.dumps(summary, indent=2))
     keys = experiment.TABLE_KEYS
-    print(f"\n{'scheme':26s} {'dVe m/s':>8} {'dVn m/s':>8} {'dPe nmi':>8} {'dPn nmi':>8}   paper: dVe  dVn  dPe  dPn")
+    caveat = experiment.comparability_note(exp)
+    if caveat:
+        print(f"\nnote: {caveat}")
+    print(f"\n{'scheme':26s} {'dVe m/s':>8} {'dVn m/s':>8} {'dPe nmi':>8} {'dPn nmi':>8} {'heading':>8}"
+          "   paper (24 h): dVe  dVn  dPe  dPn")
     for e in summary:
         p = e["paper"]
-        print(f"{e['scheme']:26s} " + " ".join(f"{e[k]:8.2f}" for k in keys) + "   " +
-              "  ".join(f"{p[k]:.2f}" for k in keys))
+        print(f"{e['scheme']:26s} " + " ".join(f"{e[k]:8.2f}" for k in keys) + f" {e['heading_error_max_arcmin']:7.2f}'"
+              + "   " + "  ".join(f"{p[k]:.2f}" for k in keys))
     if all("self_aligned" in e for e in summary):
-        print(f"{'self-aligned start-up':26s} " + " ".join(f"{'':8s}" for _ in keys) + "   heading error at NAV")
+        print(f"{'self-aligned start-up':26s} " + " ".join(f"{'':8s}" for _ in keys) + f" {'':8s}   heading error at NAV")
         for e in summary:
             a = e["self_aligned"]
-            print(f"{e['scheme']:26s} " + " ".join(f"{a[k]:8.2f}" for k in keys) +
+            print(f"{e['scheme']:26s} " + " ".join(f"{a[k]:8.2f}" for k in keys) + f" {a['heading_error_max_arcmin']:7.2f}'"
                   f"   {a['alignment']['heading_error_arcsec']:+.1f} arcsec (sigma {a['alignment']['heading_sigma_arcsec']:.1f}), "
                   f"NAV at {a['alignment']['time_to_nav_s'] / 60:.0f} min")
-    print(f"({summary[0]['variant']}; every reading, the budget and Eq. 9 in {path})")
+    print(f"(heading: max |heading error|, arcmin; {summary[0]['variant']}; every reading, the budget and Eq. 9 in {path})")
     print(f"report: {path}  ({exp.wall_s:.0f} s)")
     return EXIT_OK

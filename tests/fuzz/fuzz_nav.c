@@ -78,7 +78,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             sample.accel_counts[i] = count_of(&r, (how & 2u) != 0u);
         }
         sample.encoder_angle_rad = ((how & 4u) != 0u) ? (double)fuzz_u32(&r) * (6.283185307179586 / 4294967296.0)
-                                                       : fuzz_double(&r);
+                                                      : fuzz_double(&r);
         for (i = 0; i < 3; ++i) {
             sample_bad |= !(fabs(sample.gyro_counts[i]) <= 2147483648.0) || !(fabs(sample.accel_counts[i]) <= 2147483648.0);
         }

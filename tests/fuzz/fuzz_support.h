@@ -18,12 +18,12 @@
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 /** Aborts with the condition's text unless it holds. */
-#define FUZZ_CONTRACT(condition)                                                              \
-    do {                                                                                      \
-        if (!(condition)) {                                                                   \
+#define FUZZ_CONTRACT(condition)                                                             \
+    do {                                                                                     \
+        if (!(condition)) {                                                                  \
             fprintf(stderr, "%s:%d: contract broken: %s\n", __FILE__, __LINE__, #condition); \
-            abort();                                                                          \
-        }                                                                                     \
+            abort();                                                                         \
+        }                                                                                    \
     } while (0)
 
 typedef struct {

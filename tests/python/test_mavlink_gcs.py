@@ -17,7 +17,8 @@ import time
 from pathlib import Path
 
 import pytest
-from fw_parameters import PARAMETER_COUNT, PARAMETERS as PARAMS
+from fw_parameters import PARAMETER_COUNT
+from fw_parameters import PARAMETERS as PARAMS
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
@@ -304,7 +305,7 @@ def _datagrams(sock: socket.socket, seconds: float) -> list[bytes]:
     while time.monotonic() < deadline:
         try:
             out.append(sock.recvfrom(65536)[0])
-        except socket.timeout:
+        except TimeoutError:
             pass
     return out
 

@@ -20,7 +20,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from rins.analysis import sweep
-from rins.batch.execute import Task, run_tasks, run_specs
+from rins.batch.execute import Task, run_specs, run_tasks
 from rins.batch.runs import RunSpec, execute_run
 from rins.sil import run_sil
 from rins.sim import scenario as sc

@@ -9,11 +9,11 @@
 #include <stdint.h>
 
 #include "fw_app.h"
+#include "rins/rins_libm.h" /* RINS_PI */
 
-#define FW_PI 3.14159265358979323846
-#define FW_TWO_PI (2.0 * FW_PI)
+#define FW_TWO_PI (2.0 * RINS_PI)
 /* Units at the MAVLink edge (parameters, NAMED_VALUE_FLOAT, STATUSTEXT). */
-#define FW_DEG_PER_RAD (180.0 / FW_PI)
+#define FW_DEG_PER_RAD (180.0 / RINS_PI)
 #define FW_ARCSEC_PER_RAD (FW_DEG_PER_RAD * 3600.0)
 #define FW_DEG_H_PER_RAD_S (FW_DEG_PER_RAD * 3600.0)
 #define FW_MGAL_PER_M_S2 1.0e5

@@ -14,14 +14,18 @@
 typedef char fw_state_values_are_mavlinks[(FW_STATE_BOOT == MAV_STATE_BOOT && FW_STATE_CALIBRATING == MAV_STATE_CALIBRATING &&
                                            FW_STATE_STANDBY == MAV_STATE_STANDBY &&
                                            FW_STATE_ACTIVE == MAV_STATE_ACTIVE &&
-                                           FW_STATE_CRITICAL == MAV_STATE_CRITICAL) ? 1 : -1];
+                                           FW_STATE_CRITICAL == MAV_STATE_CRITICAL)
+                                              ? 1
+                                              : -1];
 typedef char fw_estimator_flags_are_mavlinks[(FW_ESTIMATOR_ATTITUDE == ESTIMATOR_ATTITUDE &&
                                               FW_ESTIMATOR_VELOCITY_HORIZ == ESTIMATOR_VELOCITY_HORIZ &&
                                               FW_ESTIMATOR_VELOCITY_VERT == ESTIMATOR_VELOCITY_VERT &&
                                               FW_ESTIMATOR_POS_HORIZ_REL == ESTIMATOR_POS_HORIZ_REL &&
                                               FW_ESTIMATOR_POS_HORIZ_ABS == ESTIMATOR_POS_HORIZ_ABS &&
                                               FW_ESTIMATOR_POS_VERT_ABS == ESTIMATOR_POS_VERT_ABS &&
-                                              FW_ESTIMATOR_CONST_POS_MODE == ESTIMATOR_CONST_POS_MODE) ? 1 : -1];
+                                              FW_ESTIMATOR_CONST_POS_MODE == ESTIMATOR_CONST_POS_MODE)
+                                                 ? 1
+                                                 : -1];
 
 int fw_mavlink_init(fw_mavlink_t *mav, uint8_t system_id, uint8_t component_id, uint8_t *stream, size_t capacity,
                     const fw_mavlink_port_t *port)

@@ -38,7 +38,7 @@ _EXPORTS = {
     "errors": ("HilError", "BusUnavailable"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
-__all__ = sorted(_MODULE_OF)
+__all__ = sorted(_MODULE_OF)  # noqa: PLE0605 -- the lazily imported names, listed once in _MODULE_OF
 
 
 def __getattr__(name: str):
@@ -54,7 +54,11 @@ if TYPE_CHECKING:
     from .errors import BusUnavailable, HilError  # noqa: F401
     from .frames import ENCODER_DTYPE, ID, IMU_DTYPE, block_frames, numpy_dtype  # noqa: F401
     from .injections import INJECTION_KINDS, Injection, InjectionPlan, check_injections, parse_injection  # noqa: F401
-    from .outputs import (alignment_from_telemetry, format_alignment_from_telemetry,  # noqa: F401
-                          nav_errors_from_telemetry, write_outputs)
+    from .outputs import (  # noqa: F401
+        alignment_from_telemetry,
+        format_alignment_from_telemetry,
+        nav_errors_from_telemetry,
+        write_outputs,
+    )
     from .run import FIRMWARE, HilOptions, HilResult, HilRun, default_window, run_hil  # noqa: F401
     from .schedule import CommandSchedule  # noqa: F401
