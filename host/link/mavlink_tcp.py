@@ -43,7 +43,7 @@ class TcpMavlinkMonitor(MavlinkMonitor):
         while not self._stop.is_set():
             try:
                 data = self.sock.recv(65536)
-            except socket.timeout:
+            except TimeoutError:
                 continue
             except OSError:
                 return

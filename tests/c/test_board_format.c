@@ -28,21 +28,21 @@ static int ours(char *buffer, size_t size, const char *format, ...)
 /* Formats with both at every buffer size up to the full length + 1 and
  * fails on the first difference (the format is a literal in each use, so
  * -Wformat checks the arguments). */
-#define SAME(...)                                                                                                       \
-    do {                                                                                                                \
-        char expected[256];                                                                                             \
-        char actual[256];                                                                                               \
-        const int n_expected = snprintf(expected, sizeof expected, __VA_ARGS__);                                        \
-        size_t size;                                                                                                    \
-        assert_int_equal(ours(actual, sizeof actual, __VA_ARGS__), n_expected);                                         \
-        assert_string_equal(actual, expected);                                                                          \
-        for (size = 0u; size <= (size_t)n_expected + 1u; ++size) {                                                      \
-            memset(actual, 'x', sizeof actual);                                                                         \
-            memset(expected, 'x', sizeof expected);                                                                     \
-            assert_int_equal(ours(actual, size, __VA_ARGS__), snprintf(expected, size, __VA_ARGS__));                   \
-            assert_memory_equal(actual, expected, size + 1u);                                                           \
-        }                                                                                                               \
-        ++checked;                                                                                                      \
+#define SAME(...)                                                                                     \
+    do {                                                                                              \
+        char expected[256];                                                                           \
+        char actual[256];                                                                             \
+        const int n_expected = snprintf(expected, sizeof expected, __VA_ARGS__);                      \
+        size_t size;                                                                                  \
+        assert_int_equal(ours(actual, sizeof actual, __VA_ARGS__), n_expected);                       \
+        assert_string_equal(actual, expected);                                                        \
+        for (size = 0u; size <= (size_t)n_expected + 1u; ++size) {                                    \
+            memset(actual, 'x', sizeof actual);                                                       \
+            memset(expected, 'x', sizeof expected);                                                   \
+            assert_int_equal(ours(actual, size, __VA_ARGS__), snprintf(expected, size, __VA_ARGS__)); \
+            assert_memory_equal(actual, expected, size + 1u);                                         \
+        }                                                                                             \
+        ++checked;                                                                                    \
     } while (0)
 
 static int checked;

@@ -214,7 +214,9 @@ static void test_every_double_printed_with_percent_a_is_read_exactly(void **stat
         if (!isfinite(x)) {
             continue;
         }
-        (void)snprintf(text, sizeof text, (i % 3u == 0u) ? "%a" : (i % 3u == 1u) ? "%A" : "%.20a", x);
+        (void)snprintf(text, sizeof text, (i % 3u == 0u) ? "%a" : (i % 3u == 1u) ? "%A"
+                                                                                 : "%.20a",
+                       x);
         if (check_against_strtod(text) != FW_NUMBER_OK) {
             fail_msg("'%s' refused", text);
         }

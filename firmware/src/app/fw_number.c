@@ -11,8 +11,8 @@
 #define EXPONENT_CLAMP 100000L /* beyond it every exponent means out of range */
 
 /* 10^0 .. 10^22: the powers of ten that are exact doubles (5^22 < 2^53). */
-static const double exact_power_of_ten[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                              1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+static const double exact_power_of_ten[23] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7,
+                                              1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                               1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
 static int is_digit(char c)
@@ -126,7 +126,8 @@ static long read_exponent(const char **p, char marker)
 
 static long clamp_exponent(long e)
 {
-    return (e > EXPONENT_CLAMP) ? EXPONENT_CLAMP : (e < -EXPONENT_CLAMP) ? -EXPONENT_CLAMP : e;
+    return (e > EXPONENT_CLAMP) ? EXPONENT_CLAMP : (e < -EXPONENT_CLAMP) ? -EXPONENT_CLAMP
+                                                                         : e;
 }
 
 /* M x 10^e10, if one correctly rounded operation gives it. */

@@ -38,8 +38,8 @@ typedef enum {
 } fw_number_status_t;
 
 /** What fw_number_parse reads, for error messages. */
-#define FW_NUMBER_FORMS                                                                                            \
-    "at most 15 significant digits with an exponent in [-22, 22], or a hexadecimal float such as "               \
+#define FW_NUMBER_FORMS                                                                            \
+    "at most 15 significant digits with an exponent in [-22, 22], or a hexadecimal float such as " \
     "0x1.921fb54442d18p+1 (C99 %a, Python float.hex())"
 
 /**

@@ -85,7 +85,14 @@ static void handle_line(fw_slcan_t *slcan, const char *line, size_t len, fw_slca
         return;
     }
     switch (line[0]) {
-    case 't': case 'T': case 'd': case 'D': case 'b': case 'B': case 'r': case 'R':
+    case 't':
+    case 'T':
+    case 'd':
+    case 'D':
+    case 'b':
+    case 'B':
+    case 'r':
+    case 'R':
         frame_line(slcan, event, line, len);
         return;
     default:

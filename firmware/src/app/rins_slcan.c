@@ -56,12 +56,67 @@ int rins_slcan_encode(const rins_can_frame_t *frame, char *line, size_t capacity
 /* Hex digit values, -1 for any other byte (one load per character). */
 #define NONE16 -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1
 static const int8_t hex_values[256] = {
-    NONE16, NONE16, NONE16,
-    0, 1, 2, 3, 4, 5, 6, 7, 8, 9, -1, -1, -1, -1, -1, -1,        /* '0'..'9' */
-    -1, 10, 11, 12, 13, 14, 15, -1, -1, -1, -1, -1, -1, -1, -1, -1, /* 'A'..'F' */
     NONE16,
-    -1, 10, 11, 12, 13, 14, 15, -1, -1, -1, -1, -1, -1, -1, -1, -1, /* 'a'..'f' */
-    NONE16, NONE16, NONE16, NONE16, NONE16, NONE16, NONE16, NONE16, NONE16, /* 0x70..0xFF */
+    NONE16,
+    NONE16,
+    0,
+    1,
+    2,
+    3,
+    4,
+    5,
+    6,
+    7,
+    8,
+    9,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,        /* '0'..'9' */
+    -1,
+    10,
+    11,
+    12,
+    13,
+    14,
+    15,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1, /* 'A'..'F' */
+    NONE16,
+    -1,
+    10,
+    11,
+    12,
+    13,
+    14,
+    15,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1, /* 'a'..'f' */
+    NONE16,
+    NONE16,
+    NONE16,
+    NONE16,
+    NONE16,
+    NONE16,
+    NONE16,
+    NONE16,
+    NONE16, /* 0x70..0xFF */
 };
 #undef NONE16
 
@@ -83,11 +138,32 @@ int rins_slcan_decode(const char *line, size_t length, rins_can_frame_t *frame)
         return RINS_SLCAN_ERR_NOT_A_FRAME;
     }
     switch (line[0]) {
-    case 't': case 'T': fd = 0; brs = 0; remote = 0; break;
-    case 'd': case 'D': fd = 1; brs = 0; remote = 0; break;
-    case 'b': case 'B': fd = 1; brs = 1; remote = 0; break;
-    case 'r': case 'R': fd = 0; brs = 0; remote = 1; break;
-    default: return RINS_SLCAN_ERR_NOT_A_FRAME;
+    case 't':
+    case 'T':
+        fd = 0;
+        brs = 0;
+        remote = 0;
+        break;
+    case 'd':
+    case 'D':
+        fd = 1;
+        brs = 0;
+        remote = 0;
+        break;
+    case 'b':
+    case 'B':
+        fd = 1;
+        brs = 1;
+        remote = 0;
+        break;
+    case 'r':
+    case 'R':
+        fd = 0;
+        brs = 0;
+        remote = 1;
+        break;
+    default:
+        return RINS_SLCAN_ERR_NOT_A_FRAME;
     }
     extended = (line[0] >= 'A' && line[0] <= 'Z');
     id_digits = extended ? 8u : 3u;

@@ -318,7 +318,7 @@ class CoreBench:
     steps: int
     ticks: int
     instructions_per_step: float | None  # with icount only
-    solution: "object"  # numpy float64[26], the last solution rins_sil_run gave on the board
+    solution: object  # numpy float64[26], the last solution rins_sil_run gave on the board
 
 
 def write_bench_block(path: Path, gyro_counts, accel_counts, encoder_rad, output_every: int = 100) -> None:

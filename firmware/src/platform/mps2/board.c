@@ -62,7 +62,6 @@ static uint32_t counter_now(void)
     return ~MPS2_TIMER1_VALUE;
 }
 
-
 int board_init(board_t *board)
 {
     mps2_uart_regs_t *console = (mps2_uart_regs_t *)MPS2_UART2_BASE;

@@ -67,14 +67,14 @@ void board_bench_run(board_t *board, const rins_nav_config_t *config)
         return;
     }
     n = (size_t)snprintf(line, sizeof line, "bench: steps=%llu ticks=%llu solution=",
-                               (unsigned long long)tally.steps, (unsigned long long)ticks);
+                         (unsigned long long)tally.steps, (unsigned long long)ticks);
     /* every double of the last solution, in struct order (26 of them) */
     d = (const double *)(const void *)&outputs[tally.outputs - 1u];
     for (i = 0u; i < 26u && n + 18u < sizeof line; ++i) {
         uint64_t bits;
         memcpy(&bits, &d[i], sizeof bits);
         n += (size_t)snprintf(line + n, sizeof line - n, (i == 0u) ? "%016llx" : ",%016llx",
-                                    (unsigned long long)bits);
+                              (unsigned long long)bits);
     }
     board_console(board, line);
 }

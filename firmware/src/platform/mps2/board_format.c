@@ -125,7 +125,14 @@ static int read_number(const char **p)
     return n;
 }
 
-enum { LEN_NONE, LEN_HH, LEN_H, LEN_L, LEN_LL, LEN_Z, LEN_T, LEN_J };
+enum { LEN_NONE,
+       LEN_HH,
+       LEN_H,
+       LEN_L,
+       LEN_LL,
+       LEN_Z,
+       LEN_T,
+       LEN_J };
 
 static uintmax_t unsigned_argument(va_list *args, int length)
 {

@@ -129,9 +129,9 @@ static int board_key(char *line, board_config_t *board, char *error, size_t size
         }
     }
     (void)snprintf(error, size,
-                         "config:%u: %.40s: unknown board key or value out of range (allowed: board.serial_number "
-                         "0..65535, board.fault_test 0..1)",
-                         line_no, key);
+                   "config:%u: %.40s: unknown board key or value out of range (allowed: board.serial_number "
+                   "0..65535, board.fault_test 0..1)",
+                   line_no, key);
     return -1;
 }
 
@@ -151,7 +151,7 @@ static int read_config(fw_config_t *config, board_config_t *board, unsigned *lin
         while (text < end && *text != '\0' && *text != '\n') {
             if (n + 1u >= sizeof line) {
                 (void)snprintf(error, size, "config:%u: line longer than %u characters", line_no + 1u,
-                                     (unsigned)(sizeof line - 1u));
+                               (unsigned)(sizeof line - 1u));
                 return -1;
             }
             line[n++] = *text++;
@@ -318,38 +318,38 @@ static void report(firmware_t *fw)
     const board_t *b = fw->board;
     char line[320];
     (void)snprintf(line, sizeof line,
-                         "run: steps=%lu imu_received=%lu imu_missing=%lu imu_duplicate=%lu imu_out_of_order=%lu "
-                         "imu_timeouts=%lu encoder_stale=%lu encoder_jump=%lu unknown_frames=%lu "
-                         "malformed_frames=%lu frames_sent=%lu outbox_overflow=%lu",
-                         (unsigned long)c->steps, (unsigned long)c->imu_received, (unsigned long)c->imu_missing,
-                         (unsigned long)c->imu_duplicate, (unsigned long)c->imu_out_of_order,
-                         (unsigned long)c->imu_timeouts, (unsigned long)c->encoder_stale,
-                         (unsigned long)c->encoder_jump, (unsigned long)c->unknown_frames,
-                         (unsigned long)c->malformed_frames, (unsigned long)c->frames_sent,
-                         (unsigned long)c->outbox_overflow);
+                   "run: steps=%lu imu_received=%lu imu_missing=%lu imu_duplicate=%lu imu_out_of_order=%lu "
+                   "imu_timeouts=%lu encoder_stale=%lu encoder_jump=%lu unknown_frames=%lu "
+                   "malformed_frames=%lu frames_sent=%lu outbox_overflow=%lu",
+                   (unsigned long)c->steps, (unsigned long)c->imu_received, (unsigned long)c->imu_missing,
+                   (unsigned long)c->imu_duplicate, (unsigned long)c->imu_out_of_order,
+                   (unsigned long)c->imu_timeouts, (unsigned long)c->encoder_stale,
+                   (unsigned long)c->encoder_jump, (unsigned long)c->unknown_frames,
+                   (unsigned long)c->malformed_frames, (unsigned long)c->frames_sent,
+                   (unsigned long)c->outbox_overflow);
     board_console(b, line);
     (void)snprintf(line, sizeof line,
-                         "cpu: run_ticks=%llu idle_ticks=%llu wakeups=%lu tick_hz=%lu instructions_per_tick=%lu",
-                         (unsigned long long)fw->run_ticks, (unsigned long long)fw->run_idle,
-                         (unsigned long)fw->run_waits,
-                         (unsigned long)BOARD_TICK_HZ, (unsigned long)BOARD_INSTRUCTIONS_PER_TICK);
+                   "cpu: run_ticks=%llu idle_ticks=%llu wakeups=%lu tick_hz=%lu instructions_per_tick=%lu",
+                   (unsigned long long)fw->run_ticks, (unsigned long long)fw->run_idle,
+                   (unsigned long)fw->run_waits,
+                   (unsigned long)BOARD_TICK_HZ, (unsigned long)BOARD_INSTRUCTIONS_PER_TICK);
     board_console(b, line);
     (void)snprintf(line, sizeof line,
-                         "slcan: lines=%lu frames_in=%lu frames_out=%lu errors=%lu overlong=%lu closed_frames=%lu "
-                         "remote_frames=%lu dropped_out=%lu",
-                         (unsigned long)s->lines, (unsigned long)s->frames_in, (unsigned long)s->frames_out,
-                         (unsigned long)s->errors, (unsigned long)s->overlong, (unsigned long)s->closed_frames,
-                         (unsigned long)s->remote_frames, (unsigned long)s->dropped_out);
+                   "slcan: lines=%lu frames_in=%lu frames_out=%lu errors=%lu overlong=%lu closed_frames=%lu "
+                   "remote_frames=%lu dropped_out=%lu",
+                   (unsigned long)s->lines, (unsigned long)s->frames_in, (unsigned long)s->frames_out,
+                   (unsigned long)s->errors, (unsigned long)s->overlong, (unsigned long)s->closed_frames,
+                   (unsigned long)s->remote_frames, (unsigned long)s->dropped_out);
     board_console(b, line);
     (void)snprintf(line, sizeof line,
-                         "uart: can_rx_bytes=%lu can_rx_dropped=%lu can_rx_hw_overruns=%lu can_rx_high_water=%lu "
-                         "can_rx_capacity=%lu can_tx_waits=%lu mavlink_rx_dropped=%lu mavlink_chunks_dropped=%lu "
-                         "mavlink_bytes_dropped=%lu mavlink_parse_errors=%lu",
-                         (unsigned long)b->can.rx_bytes, (unsigned long)b->can.rx_dropped,
-                         (unsigned long)b->can.rx_hw_overruns, (unsigned long)b->can.rx_high_water,
-                         (unsigned long)BOARD_UART0_RX_BYTES, (unsigned long)b->can.tx_waits,
-                         (unsigned long)b->mavlink.rx_dropped, (unsigned long)fw->io.mavlink_chunks_dropped,
-                         (unsigned long)fw->io.mavlink_bytes_dropped, (unsigned long)fw->mav.parse_errors);
+                   "uart: can_rx_bytes=%lu can_rx_dropped=%lu can_rx_hw_overruns=%lu can_rx_high_water=%lu "
+                   "can_rx_capacity=%lu can_tx_waits=%lu mavlink_rx_dropped=%lu mavlink_chunks_dropped=%lu "
+                   "mavlink_bytes_dropped=%lu mavlink_parse_errors=%lu",
+                   (unsigned long)b->can.rx_bytes, (unsigned long)b->can.rx_dropped,
+                   (unsigned long)b->can.rx_hw_overruns, (unsigned long)b->can.rx_high_water,
+                   (unsigned long)BOARD_UART0_RX_BYTES, (unsigned long)b->can.tx_waits,
+                   (unsigned long)b->mavlink.rx_dropped, (unsigned long)fw->io.mavlink_chunks_dropped,
+                   (unsigned long)fw->io.mavlink_bytes_dropped, (unsigned long)fw->mav.parse_errors);
     board_console(b, line);
     (void)snprintf(line, sizeof line, "memory: stack_used=%lu", (unsigned long)board_stack_used());
     board_console(b, line);
@@ -419,7 +419,7 @@ int main(void)
         board_panic("board_init: UART settings out of range");
     }
     (void)snprintf(text, sizeof text,
-                         FIRMWARE_NAME " on mps2-an500 (Cortex-M7): UART0 SLCAN, UART1 MAVLink 2, UART2 console");
+                   FIRMWARE_NAME " on mps2-an500 (Cortex-M7): UART0 SLCAN, UART1 MAVLink 2, UART2 console");
     board_console(fw.board, text);
     if (read_config(&config, &board_config, &lines, error, sizeof error) != 0) {
         (void)snprintf(text, sizeof text, "configuration: %s", error);
@@ -449,7 +449,7 @@ int main(void)
         board_panic("fw_mavlink_init failed");
     }
     (void)snprintf(text, sizeof text, "ready: %u configuration lines, SLCAN serial %04X", lines,
-                         (unsigned)board_config.serial_number);
+                   (unsigned)board_config.serial_number);
     board_console(fw.board, text);
     fw_mavlink_pack_text(&fw.mav, 6u, FIRMWARE_NAME " started");
     fw_mavlink_flush(&fw.mav);

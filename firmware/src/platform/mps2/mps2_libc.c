@@ -40,6 +40,6 @@ void __assert_func(const char *file, int line, const char *function, const char 
 {
     char text[160];
     (void)snprintf(text, sizeof text, "assertion failed: %s:%d: %s: %s", file, line,
-                         (function != NULL) ? function : "?", expression);
+                   (function != NULL) ? function : "?", expression);
     board_panic(text);
 }

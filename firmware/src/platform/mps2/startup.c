@@ -38,7 +38,10 @@ __attribute__((section(".isr_vector"), used)) static const vector_t vector_table
     MemManage_Handler,
     BusFault_Handler,
     UsageFault_Handler,
-    0, 0, 0, 0,
+    0,
+    0,
+    0,
+    0,
     Default_Handler, /* SVCall */
     Default_Handler, /* debug monitor */
     0,
@@ -51,15 +54,31 @@ __attribute__((section(".isr_vector"), used)) static const vector_t vector_table
     [16 + MPS2_IRQ_UART1_TX] = Uart1Tx_Handler,
     [16 + MPS2_IRQ_UART2_RX] = Default_Handler,
     [16 + MPS2_IRQ_UART2_TX] = Default_Handler,
-    [16 + 6] = Default_Handler, [16 + 7] = Default_Handler, [16 + 8] = Default_Handler,
-    [16 + 9] = Default_Handler, [16 + 10] = Default_Handler, [16 + 11] = Default_Handler,
+    [16 + 6] = Default_Handler,
+    [16 + 7] = Default_Handler,
+    [16 + 8] = Default_Handler,
+    [16 + 9] = Default_Handler,
+    [16 + 10] = Default_Handler,
+    [16 + 11] = Default_Handler,
     [16 + MPS2_IRQ_UART_OVERRUN] = UartOverrun_Handler,
-    [16 + 13] = Default_Handler, [16 + 14] = Default_Handler, [16 + 15] = Default_Handler,
-    [16 + 16] = Default_Handler, [16 + 17] = Default_Handler, [16 + 18] = Default_Handler,
-    [16 + 19] = Default_Handler, [16 + 20] = Default_Handler, [16 + 21] = Default_Handler,
-    [16 + 22] = Default_Handler, [16 + 23] = Default_Handler, [16 + 24] = Default_Handler,
-    [16 + 25] = Default_Handler, [16 + 26] = Default_Handler, [16 + 27] = Default_Handler,
-    [16 + 28] = Default_Handler, [16 + 29] = Default_Handler, [16 + 30] = Default_Handler,
+    [16 + 13] = Default_Handler,
+    [16 + 14] = Default_Handler,
+    [16 + 15] = Default_Handler,
+    [16 + 16] = Default_Handler,
+    [16 + 17] = Default_Handler,
+    [16 + 18] = Default_Handler,
+    [16 + 19] = Default_Handler,
+    [16 + 20] = Default_Handler,
+    [16 + 21] = Default_Handler,
+    [16 + 22] = Default_Handler,
+    [16 + 23] = Default_Handler,
+    [16 + 24] = Default_Handler,
+    [16 + 25] = Default_Handler,
+    [16 + 26] = Default_Handler,
+    [16 + 27] = Default_Handler,
+    [16 + 28] = Default_Handler,
+    [16 + 29] = Default_Handler,
+    [16 + 30] = Default_Handler,
     [16 + 31] = Default_Handler,
 };
 
@@ -112,15 +131,15 @@ void Default_Handler(void)
 
 /* The four fault handlers hand the stacked frame (on the main stack: no
  * RTOS here) and their kind to fault_report. */
-#define FAULT_ENTRY(name, kind)                                                                                         \
-    __attribute__((naked)) void name(void)                                                                              \
-    {                                                                                                                   \
-        __asm__ __volatile__("tst lr, #4\n\t"                                                                           \
-                             "ite eq\n\t"                                                                               \
-                             "mrseq r0, msp\n\t"                                                                        \
-                             "mrsne r0, psp\n\t"                                                                        \
-                             "movs r1, #" #kind "\n\t"                                                                  \
-                             "b fault_report\n\t");                                                                     \
+#define FAULT_ENTRY(name, kind)                        \
+    __attribute__((naked)) void name(void)             \
+    {                                                  \
+        __asm__ __volatile__("tst lr, #4\n\t"          \
+                             "ite eq\n\t"              \
+                             "mrseq r0, msp\n\t"       \
+                             "mrsne r0, psp\n\t"       \
+                             "movs r1, #" #kind "\n\t" \
+                             "b fault_report\n\t");    \
     }
 
 FAULT_ENTRY(HardFault_Handler, 3)
@@ -133,11 +152,11 @@ void fault_report(const uint32_t *frame, uint32_t kind)
     static const char *const names[] = {"HardFault", "MemManage", "BusFault", "UsageFault"};
     char text[200];
     (void)snprintf(text, sizeof text,
-                         "%s pc=0x%08lx lr=0x%08lx psr=0x%08lx sp=0x%08lx cfsr=0x%08lx hfsr=0x%08lx mmfar=0x%08lx "
-                         "bfar=0x%08lx r0=0x%08lx",
-                         names[(kind - 3u) & 3u], (unsigned long)frame[6], (unsigned long)frame[5],
-                         (unsigned long)frame[7], (unsigned long)(uintptr_t)frame, (unsigned long)CM7_SCB_CFSR,
-                         (unsigned long)CM7_SCB_HFSR, (unsigned long)CM7_SCB_MMFAR, (unsigned long)CM7_SCB_BFAR,
-                         (unsigned long)frame[0]);
+                   "%s pc=0x%08lx lr=0x%08lx psr=0x%08lx sp=0x%08lx cfsr=0x%08lx hfsr=0x%08lx mmfar=0x%08lx "
+                   "bfar=0x%08lx r0=0x%08lx",
+                   names[(kind - 3u) & 3u], (unsigned long)frame[6], (unsigned long)frame[5],
+                   (unsigned long)frame[7], (unsigned long)(uintptr_t)frame, (unsigned long)CM7_SCB_CFSR,
+                   (unsigned long)CM7_SCB_HFSR, (unsigned long)CM7_SCB_MMFAR, (unsigned long)CM7_SCB_BFAR,
+                   (unsigned long)frame[0]);
     board_panic(text);
 }
