@@ -179,12 +179,14 @@ PROBE(fw_status2, steps)
 PROBE(fw_status2, frames_sent)
 PROBE(fw_status2, samples_rejected)
 PROBE(fw_status2, outbox_overflow)
+PROBE(fw_status2, imu_reordered)
 static const struct field fw_status2_fields[] = {
     FIELD(fw_status2, imu_timeouts),
     FIELD(fw_status2, steps),
     FIELD(fw_status2, frames_sent),
     FIELD(fw_status2, samples_rejected),
     FIELD(fw_status2, outbox_overflow),
+    FIELD(fw_status2, imu_reordered),
 };
 
 static const struct message messages[] = {

@@ -109,6 +109,7 @@ void fw_app_status_frames(fw_app_t *app, fw_outbox_t *out)
     s2.frames_sent = c->frames_sent;
     s2.samples_rejected = c->samples_rejected;
     s2.outbox_overflow = c->outbox_overflow;
+    s2.imu_reordered = c->imu_reordered;
     if (rins_can_db_fw_status_pack(data, &s, sizeof data) > 0) {
         out_frame(app, out, RINS_CAN_DB_FW_STATUS_FRAME_ID, data, (uint8_t)sizeof data);
     }
@@ -201,6 +202,7 @@ int fw_app_init(fw_app_t *app, const fw_config_t *config, char *error, size_t er
     app->origin.longitude_rad = config->nav.longitude_rad;
     app->origin.height_m = config->nav.height_m;
     fw_app_refresh_periods(app);
+    fw_reorder_init(&app->reorder, config->link.reorder_depth, 1u);
 
     fw_app_prepare_hello(app);
     return 0;
@@ -216,18 +218,19 @@ void fw_app_hello(const fw_app_t *app, fw_outbox_t *out)
 
 /* --------------------------------------------------------------- stepping */
 
-/* The encoder angle to use for sample seq, or NaN (the core extrapolates).
+/* The encoder angle to use for the sample in slot (matched to it by seq), or
+ * NaN (the core extrapolates).
  * A reading is checked against the prediction from the last accepted one
  * (its angle plus the last accepted rate times the steps since), so a gap in
  * the readings does not make every later reading look like a jump; after
  * link.encoder_stale_steps rejections in a row the reading is taken as the
  * new reference (the table really is there). */
-static double encoder_for(fw_app_t *app, uint32_t seq, fw_outbox_t *out)
+static double encoder_for(fw_app_t *app, const fw_reorder_slot_t *slot, fw_outbox_t *out)
 {
     double angle;
     double predicted;
     ++app->encoder_steps_since_used;
-    if (!app->encoder_valid || app->encoder_seq != seq) {
+    if (!slot->have_encoder) {
         ++app->encoder_missed;
         if (app->encoder_missed >= app->config.link.encoder_stale_steps) {
             ++app->counters.encoder_stale;
@@ -236,12 +239,12 @@ static double encoder_for(fw_app_t *app, uint32_t seq, fw_outbox_t *out)
         return NOT_A_NUMBER;
     }
     app->encoder_missed = 0u;
-    if ((app->encoder_status & 0x01u) != 0u) {
+    if ((slot->encoder_status & 0x01u) != 0u) {
         ++app->counters.encoder_faults;
         fault(app, out, FW_FAULT_ENCODER_FAULT, "turntable reports an encoder fault");
         return NOT_A_NUMBER;
     }
-    angle = app->encoder_angle_rad;
+    angle = (double)slot->encoder_counts * ENCODER_RAD_PER_COUNT;
     if (app->have_used_encoder) {
         predicted = app->last_used_encoder_rad + app->encoder_rate_step_rad * (double)app->encoder_steps_since_used;
         if (fabs(rins_wrap_pi(angle - predicted)) > app->config.link.encoder_jump_rad &&
@@ -346,57 +349,215 @@ static void step(fw_app_t *app, uint32_t seq, const double *gyro, const double *
     }
 }
 
-static void on_imu(fw_app_t *app, const struct rins_can_db_imu_sample_t *m, fw_outbox_t *out, uint32_t *steps)
+/* ------------------------------------------------------- re-sequencing */
+
+/* Room in the outbox for one more step: a step may add a TT_COMMAND, two
+ * status frames and one telemetry item; stepping waits for a drain rather
+ * than overflow (fault texts are rare, once per kind, and only counted). */
+static int outbox_has_room(const fw_outbox_t *out)
 {
-    const double gyro[3] = {(double)m->dtheta_1, (double)m->dtheta_2, (double)m->dtheta_3};
-    const double accel[3] = {(double)m->dv_1, (double)m->dv_2, (double)m->dv_3};
-    const uint32_t seq = m->seq;
-    ++app->counters.imu_received;
-    if (!app->started) {
-        app->started = 1;
-        if (seq != 1u) {
-            ++app->counters.resyncs;
-            fault(app, out, FW_FAULT_RESYNC, "IMU stream starts past sample 1: resynchronised");
+    return out->n_frames + 4u <= FW_OUTBOX_FRAMES && out->n_telemetry < FW_OUTBOX_TELEMETRY;
+}
+
+/* Steps the head sample with what it has (its IMU sample, its encoder
+ * reading if in), or fills it when its IMU sample is missing; skip (a
+ * resynchronisation) releases an empty head without a step. */
+static void release_head(fw_app_t *app, fw_outbox_t *out, int skip)
+{
+    const fw_reorder_slot_t *slot = fw_reorder_head(&app->reorder);
+    const uint32_t seq = app->reorder.head;
+    if (slot->have_imu) {
+        const double gyro[3] = {(double)slot->gyro_counts[0], (double)slot->gyro_counts[1], (double)slot->gyro_counts[2]};
+        const double accel[3] = {(double)slot->accel_counts[0], (double)slot->accel_counts[1],
+                                 (double)slot->accel_counts[2]};
+        if ((slot->imu_status & 0x03u) != 0u) {
+            ++app->counters.imu_saturated;
+            fault(app, out, FW_FAULT_IMU_SATURATED, "IMU count saturated");
         }
-        app->last_seq = seq - 1u;
+        step(app, seq, gyro, accel, encoder_for(app, slot, out), out);
+        fw_reorder_release(&app->reorder, 1);
+    } else if (skip) {
+        fw_reorder_release(&app->reorder, 0);
+        app->last_seq = seq;
+        return;
+    } else {
+        ++app->counters.imu_missing;
+        fault(app, out, FW_FAULT_IMU_GAP, "IMU samples missing: held the last increments");
+        step(app, seq, NULL, NULL, NOT_A_NUMBER, out);
+        fw_reorder_release(&app->reorder, 0);
     }
-    if (seq == app->last_seq) {
+    app->ack_pending = 1;
+    app->faults_step = 0u;
+}
+
+/* Files one IMU sample or encoder reading under its seq (the frame is in the
+ * window: fw_reorder_place() == IN_WINDOW). */
+static void file_in_window(fw_app_t *app, int is_imu, uint32_t seq, const fw_reorder_slot_t *data, double now_s,
+                           fw_outbox_t *out)
+{
+    fw_reorder_slot_t *slot = fw_reorder_slot(&app->reorder, seq);
+    const int was_empty = !slot->have_imu && !slot->have_encoder;
+    if (is_imu) {
+        if (slot->have_imu) {
+            ++app->counters.imu_duplicate;
+            fault(app, out, FW_FAULT_IMU_DUPLICATE, "IMU sample repeated: dropped");
+            app->ack_pending = 1;
+            app->faults_step = 0u;
+            return;
+        }
+        memcpy(slot->gyro_counts, data->gyro_counts, sizeof slot->gyro_counts);
+        memcpy(slot->accel_counts, data->accel_counts, sizeof slot->accel_counts);
+        slot->imu_status = data->imu_status;
+        slot->have_imu = 1u;
+        if (app->have_imu_seq && seq - app->highest_imu_seq >= 0x80000000u) {
+            /* a later sample came first: absorbed here, not a fault */
+            ++app->counters.imu_reordered;
+            if (!app->reorder_announced) {
+                app->reorder_announced = 1;
+                fw_app_text(app, out, FW_SEVERITY_INFO, "IMU frames out of order: re-sequenced");
+            }
+        } else {
+            app->highest_imu_seq = seq;
+            app->have_imu_seq = 1;
+        }
+    } else {
+        if (slot->have_encoder) {
+            return; /* the same reading again: nothing new */
+        }
+        slot->encoder_counts = data->encoder_counts;
+        slot->encoder_status = data->encoder_status;
+        slot->have_encoder = 1u;
+    }
+    if (was_empty) {
+        fw_reorder_touch(&app->reorder, slot, now_s);
+    }
+}
+
+/* A frame whose sample was released already: a duplicate of a stepped
+ * sample, or too late for one that was filled. */
+static void on_released(fw_app_t *app, int is_imu, uint32_t seq, fw_outbox_t *out)
+{
+    if (!is_imu) {
+        return; /* a reading too late (its sample counted stale) or again: nothing to do */
+    }
+    if (fw_reorder_was_stepped(&app->reorder, seq)) {
         ++app->counters.imu_duplicate;
         fault(app, out, FW_FAULT_IMU_DUPLICATE, "IMU sample repeated: dropped");
         app->ack_pending = 1;
-        app->faults_step = 0u;
-        return;
-    }
-    if ((uint32_t)(seq - app->last_seq) > 0x80000000u) {
+    } else {
         ++app->counters.imu_out_of_order;
         fault(app, out, FW_FAULT_IMU_OUT_OF_ORDER, "IMU sample out of order: dropped");
-        app->faults_step = 0u;
+    }
+    app->faults_step = 0u;
+}
+
+/* An IMU sample or encoder reading for seq, at wall time now_s. */
+static void on_sample_frame(fw_app_t *app, int is_imu, uint32_t seq, const fw_reorder_slot_t *data, double now_s,
+                            fw_outbox_t *out)
+{
+    if (!app->started) {
+        app->started = 1;
+    }
+    switch (fw_reorder_place(&app->reorder, seq)) {
+    case FW_REORDER_RELEASED:
+        on_released(app, is_imu, seq, out);
+        return;
+    case FW_REORDER_IN_WINDOW:
+        file_in_window(app, is_imu, seq, data, now_s, out);
+        return;
+    case FW_REORDER_AHEAD:
+    default:
+        /* The head must move first: park the frame (one at most; the
+         * platform stops giving frames while one is parked). */
+        app->parked = 1;
+        app->parked_is_imu = is_imu;
+        app->parked_seq = seq;
+        app->parked_frame = *data;
+        app->parked_frame.first_seen_s = now_s;
+        if (fw_reorder_ahead(&app->reorder, seq) - app->reorder.depth >= app->config.link.max_gap_steps) {
+            app->resync_pending = 1;
+            ++app->counters.resyncs;
+            fault(app, out, FW_FAULT_RESYNC,
+                  (app->counters.steps == 0u) ? "IMU stream starts past sample 1: resynchronised"
+                                              : "IMU sequence jumped: resynchronised");
+        }
         return;
     }
-    if (seq - app->last_seq > 1u) {
-        const uint32_t gap = seq - app->last_seq - 1u;
-        if (gap > app->config.link.max_gap_steps) {
-            ++app->counters.resyncs;
-            fault(app, out, FW_FAULT_RESYNC, "IMU sequence jumped: resynchronised");
-            app->last_seq = seq - 1u;
-        } else {
-            uint32_t j;
-            fault(app, out, FW_FAULT_IMU_GAP, "IMU samples missing: held the last increments");
-            for (j = app->last_seq + 1u; j != seq; ++j) {
-                ++app->counters.imu_missing;
-                step(app, j, NULL, NULL, NOT_A_NUMBER, out);
-                ++*steps;
+}
+
+/* The sample at the head must be released now although a frame of it (or
+ * an earlier one) is missing: the buffer is full, the run ends, or the
+ * oldest frame waiting is older than link.reorder_timeout_s. */
+static int head_forced(const fw_app_t *app, double now_s)
+{
+    double oldest;
+    if (app->parked && !app->resync_pending) {
+        return 1;
+    }
+    if (app->end_pending && fw_reorder_ahead(&app->reorder, app->end_seq) < 0x80000000u) {
+        return app->end_fill || app->reorder.occupied > 0u;
+    }
+    oldest = fw_reorder_oldest_s(&app->reorder);
+    return oldest >= 0.0 && now_s - oldest > app->config.link.reorder_timeout_s;
+}
+
+/* The run end is complete once every sample through end_seq is released. */
+static void finish_end(fw_app_t *app, fw_outbox_t *out)
+{
+    char text[FW_TEXT_LEN + 1];
+    app->end_pending = 0;
+    app->ended = 1;
+    fw_app_flush_ack(app, out);
+    fw_app_status_frames(app, out);
+    (void)snprintf(text, sizeof text, "run ended: %lu samples, %lu missing", (unsigned long)app->counters.imu_received,
+                   (unsigned long)app->counters.imu_missing);
+    fw_app_text(app, out, FW_SEVERITY_NOTICE, text);
+}
+
+/* Releases what can or must be released, at most FW_APP_MAX_STEPS_PER_CALL
+ * steps and while the outbox has room; returns the steps taken. */
+static uint32_t release(fw_app_t *app, double now_s, fw_outbox_t *out)
+{
+    uint32_t steps = 0u;
+    uint32_t turns = 0u; /* releases without a step (resync skips) count too: bounded either way */
+    while (turns < FW_APP_MAX_STEPS_PER_CALL && outbox_has_room(out)) {
+        const fw_reorder_slot_t *head = fw_reorder_head(&app->reorder);
+        if (app->parked) {
+            if (app->resync_pending && app->reorder.occupied == 0u) {
+                fw_reorder_jump(&app->reorder, app->parked_seq);
+                app->last_seq = app->parked_seq - 1u;
+                app->resync_pending = 0;
+            }
+            if (fw_reorder_place(&app->reorder, app->parked_seq) == FW_REORDER_IN_WINDOW) {
+                app->parked = 0;
+                file_in_window(app, app->parked_is_imu, app->parked_seq, &app->parked_frame,
+                               app->parked_frame.first_seen_s, out);
+                continue;
             }
         }
+        if (app->end_pending && (app->end_fill ? fw_reorder_ahead(&app->reorder, app->end_seq) >= 0x80000000u
+                                               : app->reorder.occupied == 0u)) {
+            finish_end(app, out);
+            break;
+        }
+        ++turns;
+        if (head->have_imu && head->have_encoder) {
+            release_head(app, out, 0);
+            ++steps;
+        } else if (app->resync_pending || (app->end_pending && !app->end_fill)) {
+            if (!head->have_imu && app->reorder.occupied == 0u) {
+                continue; /* nothing kept: the jump comes next turn */
+            }
+            steps += head->have_imu ? 1u : 0u;
+            release_head(app, out, 1);
+        } else if (head_forced(app, now_s)) {
+            release_head(app, out, 0);
+            ++steps;
+        } else {
+            break;
+        }
     }
-    if ((m->status & 0x03u) != 0u) {
-        ++app->counters.imu_saturated;
-        fault(app, out, FW_FAULT_IMU_SATURATED, "IMU count saturated");
-    }
-    step(app, seq, gyro, accel, encoder_for(app, seq, out), out);
-    ++*steps;
-    app->ack_pending = 1;
-    app->faults_step = 0u;
+    return steps;
 }
 
 static int length_ok(const rins_can_frame_t *frame, size_t expected)
@@ -406,7 +567,12 @@ static int length_ok(const rins_can_frame_t *frame, size_t expected)
 
 uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double now_s, fw_outbox_t *out)
 {
-    uint32_t steps = 0u;
+    if (app->parked) {
+        /* the platform must wait for fw_app_ready(): not lost silently */
+        ++out->overflow;
+        ++app->counters.outbox_overflow;
+        return 0u;
+    }
     if (frame->extended != 0u) {
         ++app->counters.unknown_frames;
         fault(app, out, FW_FAULT_UNKNOWN_FRAME, "unknown CAN frame (extended id) ignored");
@@ -415,59 +581,67 @@ uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double no
     switch (frame->id) {
     case RINS_CAN_DB_IMU_SAMPLE_FRAME_ID: {
         struct rins_can_db_imu_sample_t m;
+        fw_reorder_slot_t data;
         if (!length_ok(frame, RINS_CAN_DB_IMU_SAMPLE_LENGTH) ||
             rins_can_db_imu_sample_unpack(&m, frame->data, frame->len) != 0) {
             break;
         }
+        memset(&data, 0, sizeof data);
+        data.gyro_counts[0] = m.dtheta_1;
+        data.gyro_counts[1] = m.dtheta_2;
+        data.gyro_counts[2] = m.dtheta_3;
+        data.accel_counts[0] = m.dv_1;
+        data.accel_counts[1] = m.dv_2;
+        data.accel_counts[2] = m.dv_3;
+        data.imu_status = m.status;
+        ++app->counters.imu_received;
         app->last_imu_wall_s = now_s;
         app->timeout_active = 0;
-        on_imu(app, &m, out, &steps);
-        return steps;
+        on_sample_frame(app, 1, m.seq, &data, now_s, out);
+        return release(app, now_s, out);
     }
     case RINS_CAN_DB_TT_ENCODER_FRAME_ID: {
         struct rins_can_db_tt_encoder_t m;
+        fw_reorder_slot_t data;
         if (!length_ok(frame, RINS_CAN_DB_TT_ENCODER_LENGTH) ||
             rins_can_db_tt_encoder_unpack(&m, frame->data, frame->len) != 0) {
             break;
         }
-        app->encoder_valid = 1;
-        app->encoder_seq = m.seq;
-        app->encoder_status = m.status;
-        app->encoder_angle_rad = (double)m.angle * ENCODER_RAD_PER_COUNT;
-        return 0u;
+        memset(&data, 0, sizeof data);
+        data.encoder_counts = m.angle;
+        data.encoder_status = m.status;
+        on_sample_frame(app, 0, m.seq, &data, now_s, out);
+        return release(app, now_s, out);
     }
     case RINS_CAN_DB_HOST_CONTROL_FRAME_ID: {
         struct rins_can_db_host_control_t m;
-        char text[FW_TEXT_LEN + 1];
         if (!length_ok(frame, RINS_CAN_DB_HOST_CONTROL_LENGTH) ||
             rins_can_db_host_control_unpack(&m, frame->data, frame->len) != 0) {
             break;
         }
-        if (m.command == 2u && !app->ended) {
-            /* End of run: fill what is missing up to the last sample sent. */
-            const uint32_t tail = m.last_seq - app->last_seq; /* wrap-safe */
-            if (app->started && tail > app->config.link.max_gap_steps && tail < 0x80000000u) {
+        if (m.command == 2u && !app->ended && !app->end_pending) {
+            /* End of run: release (and fill) everything up to the last
+             * sample sent, over as many calls as it takes, then report. */
+            const uint32_t tail = m.last_seq + 1u - app->reorder.head; /* samples left, wrap-safe */
+            app->end_pending = 1;
+            app->end_seq = m.last_seq;
+            app->end_fill = app->started && tail <= app->config.link.max_gap_steps + app->reorder.depth;
+            if (!app->started || tail >= 0x80000000u) {
+                app->end_seq = app->reorder.head - 1u; /* nothing to release */
+                app->end_fill = 1;
+            } else if (!app->end_fill) {
                 ++app->counters.resyncs;
                 fault(app, out, FW_FAULT_RESYNC, "IMU run ended far past the last sample: not filled");
-            } else if (app->started && tail > 0u && tail <= app->config.link.max_gap_steps) {
-                uint32_t j;
-                fault(app, out, FW_FAULT_IMU_GAP, "IMU samples missing: held the last increments");
-                for (j = app->last_seq + 1u; j != m.last_seq + 1u; ++j) {
-                    ++app->counters.imu_missing;
-                    step(app, j, NULL, NULL, NOT_A_NUMBER, out);
-                    ++steps;
-                }
             }
-            app->ended = 1;
-            fw_app_flush_ack(app, out);
-            fw_app_status_frames(app, out);
-            (void)snprintf(text, sizeof text, "run ended: %lu samples, %lu missing",
-                           (unsigned long)app->counters.imu_received, (unsigned long)app->counters.imu_missing);
-            fw_app_text(app, out, FW_SEVERITY_NOTICE, text);
-        } else if (m.command == 1u) {
-            fw_app_text(app, out, FW_SEVERITY_INFO, "run started");
+            return release(app, now_s, out);
         }
-        return steps;
+        if (m.command == 1u) {
+            fw_app_text(app, out, FW_SEVERITY_INFO, "run started");
+        } else if (m.command == 3u) {
+            /* an acknowledgement asked for: the host lost one, or waits long */
+            app->ack_pending = 1;
+        }
+        return 0u;
     }
     case RINS_CAN_DB_TT_COMMAND_FRAME_ID:
     case RINS_CAN_DB_FW_ACK_FRAME_ID:
@@ -493,17 +667,27 @@ void fw_app_flush_ack(fw_app_t *app, fw_outbox_t *out)
     }
 }
 
-void fw_app_poll(fw_app_t *app, double now_s, fw_outbox_t *out)
+uint32_t fw_app_poll(fw_app_t *app, double now_s, fw_outbox_t *out)
 {
-    if (!app->started || app->ended || app->timeout_active) {
-        return;
-    }
-    if (now_s - app->last_imu_wall_s > app->config.link.imu_timeout_s) {
+    if (app->started && !app->ended && !app->timeout_active &&
+        now_s - app->last_imu_wall_s > app->config.link.imu_timeout_s) {
         app->timeout_active = 1;
         ++app->counters.imu_timeouts;
         fault(app, out, FW_FAULT_IMU_TIMEOUT, "IMU samples late (timeout)");
         app->faults_step = 0u; /* flagged in the next ack and SYS_STATUS */
     }
+    return release(app, now_s, out);
+}
+
+int fw_app_ready(const fw_app_t *app)
+{
+    return !app->parked;
+}
+
+int fw_app_pending(const fw_app_t *app)
+{
+    const fw_reorder_slot_t *head = fw_reorder_head(&app->reorder);
+    return app->parked || app->end_pending || (head->have_imu && head->have_encoder);
 }
 
 uint16_t fw_app_faults(const fw_app_t *app)

@@ -7,24 +7,53 @@
  * telemetry due), which the platform's main loop sends (the Linux target:
  * platform/linux/main.c); the wall time comes in as an argument.  That keeps
  * the lock-step protocol and every fault rule testable without sockets, and
- * the same objects run on every platform.  No heap, no globals; every call
- * takes bounded time (a gap fill at most link.max_gap_steps steps).
+ * the same objects run on every platform.  No heap, no globals.
  *
- * Lock-step protocol (docs/can.md): the simulator sends TT_ENCODER(k) then
+ * Bounded time (libcanard style): every call takes at most
+ * FW_APP_MAX_STEPS_PER_CALL navigation steps, and fewer when the outbox
+ * fills (a step may add a TT_COMMAND, status frames and a telemetry item);
+ * the rest of the work (a gap being filled, samples released by a full
+ * reorder buffer, the tail at run end) waits for the next call: the
+ * platform calls fw_app_poll() while fw_app_pending() says so, draining the
+ * outbox, sending acks and serving MAVLink in between.  One frame thus never
+ * costs more than FW_APP_MAX_STEPS_PER_CALL steps (about 30 us on the Linux
+ * target), however far its sequence number jumps.  While a frame waits for
+ * room in the reorder buffer fw_app_ready() is 0: the platform then leaves
+ * further frames in its receive queue (back-pressure; the lock-step window
+ * bounds them) and polls until it is 1 again.
+ *
+ * Lock-step protocol (docs/can.md): the simulator sends TT_ENCODER(k) and
  * IMU_SAMPLE(k); each IMU sample is one navigation step; FW_ACK(k) says
- * every sample up to k is consumed (sent once per batch of input read).  Before the first sample the firmware announces itself with
- * TT_COMMAND(0) (its first turntable command) and FW_ACK(0), repeated until
- * the first sample arrives.
+ * every sample up to k is consumed (sent once per batch of input read).
+ * Before the first sample the firmware announces itself with TT_COMMAND(0)
+ * (its first turntable command) and FW_ACK(0), repeated until the first
+ * sample arrives.
+ *
+ * Re-sequencing (fw_reorder.h): frames of one sample may arrive in any
+ * order, split over datagrams, delayed, duplicated or interleaved with other
+ * traffic.  IMU samples and encoder readings are filed by their seq in a
+ * reorder buffer of link.reorder_depth samples; sample k is stepped when its
+ * IMU sample and its encoder reading are both in and every sample before it
+ * is stepped.  A sample that arrives before its predecessor waits (counted
+ * as reordered, absorbed: FW_STATUS2 imu_reordered, no fault); a missing
+ * frame is declared only when the buffer is full (a frame arrives
+ * link.reorder_depth samples ahead), when the oldest frame waiting is older
+ * than link.reorder_timeout_s of wall time, or at the run's end.
  *
  * Faults, each detected, counted (FW_STATUS), flagged (FW_ACK.faults,
  * SYS_STATUS) and announced once in STATUSTEXT, and survived:
- *   IMU gap         samples missing: each is stepped with the previous
- *                   increments (the core's hold) so the time base stays right;
- *                   a jump beyond link.max_gap_steps resynchronises instead;
- *   IMU duplicate   the same sequence again: dropped, re-acknowledged;
- *   IMU out of order an older sequence: dropped;
+ *   IMU gap         samples missing (declared as above): each is stepped with
+ *                   the previous increments (the core's hold) so the time base
+ *                   stays right; a jump beyond link.max_gap_steps past the
+ *                   buffer resynchronises instead;
+ *   IMU duplicate   a sample already in the buffer or stepped: dropped,
+ *                   re-acknowledged;
+ *   IMU out of order a sample arriving after it was declared missing and
+ *                   filled (or too old to tell): dropped;
  *   IMU timeout     no sample for link.imu_timeout_s of wall time (late);
- *   encoder stale   no TT_ENCODER for the sample: the core extrapolates;
+ *   encoder stale   no TT_ENCODER for the sample (declared like a gap, the
+ *                   reading matched by seq, never by arrival order): the core
+ *                   extrapolates;
  *   encoder jump    a reading farther than link.encoder_jump_rad from the
  *                   prediction (last accepted reading and rate): rejected,
  *                   the core extrapolates; after link.encoder_stale_steps
@@ -39,6 +68,7 @@
 #include <stdint.h>
 
 #include "fw_config.h"
+#include "fw_reorder.h"
 #include "rins/rins_nav.h"
 #include "rins/rins_rotation.h"
 #include "rins/rins_telemetry.h"
@@ -70,6 +100,9 @@
 #define FW_OUTBOX_TEXTS 8
 #define FW_OUTBOX_TELEMETRY 4
 #define FW_TEXT_LEN 50
+
+/** The most navigation steps one call (fw_app_on_frame, fw_app_poll) takes. */
+#define FW_APP_MAX_STEPS_PER_CALL 32u
 
 typedef struct {
     uint32_t kinds;  /* FW_TEL_* */
@@ -110,6 +143,7 @@ typedef struct {
     uint32_t samples_rejected;
     uint32_t frames_sent;
     uint32_t outbox_overflow;
+    uint32_t imu_reordered;  /* IMU samples that arrived before a predecessor: put back in order */
 } fw_counters_t;
 
 typedef struct {
@@ -117,15 +151,25 @@ typedef struct {
     rins_nav_t nav;
     rins_rotation_t rotation;
     rins_telemetry_origin_t origin;
-    /* sample sequence */
+    /* sample sequence: the reorder buffer; last_seq = every sample up to it stepped */
     int started;
     int ended;
     uint32_t last_seq;
+    fw_reorder_t reorder;
+    uint32_t highest_imu_seq;     /* the highest IMU seq received (valid once started) */
+    int have_imu_seq;
+    int reorder_announced;
+    /* a frame waiting for room in the reorder buffer (fw_app_ready() == 0) */
+    int parked;
+    int parked_is_imu;
+    uint32_t parked_seq;
+    fw_reorder_slot_t parked_frame;
+    int resync_pending;           /* parked frame too far ahead: release what is kept, then jump */
+    /* run end asked for (HOST_CONTROL run end): release through end_seq, then report */
+    int end_pending;
+    int end_fill;                 /* fill the missing tail (0: too far, only release what is kept) */
+    uint32_t end_seq;
     /* encoder */
-    int encoder_valid;
-    uint32_t encoder_seq;
-    uint32_t encoder_status;
-    double encoder_angle_rad;
     int have_used_encoder;
     double last_used_encoder_rad;
     double encoder_rate_step_rad;      /* accepted change per step */
@@ -159,16 +203,30 @@ int fw_app_init(fw_app_t *app, const fw_config_t *config, char *error, size_t er
 /** The frames announcing the firmware before the first sample: TT_COMMAND(0), FW_ACK(0). */
 void fw_app_hello(const fw_app_t *app, fw_outbox_t *out);
 
-/** Handles one received CAN frame at wall time now_s; returns the navigation steps taken. */
+/** Handles one received CAN frame at wall time now_s, then steps what is
+ *  ready (at most FW_APP_MAX_STEPS_PER_CALL); returns the navigation steps
+ *  taken.  Call it only while fw_app_ready() is 1 (a frame given otherwise
+ *  is counted as an outbox overflow and dropped). */
 uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double now_s, fw_outbox_t *out);
+
+/** 1 when the app takes a frame now; 0 while a frame waits for room in the
+ *  reorder buffer (keep the next frames queued and call fw_app_poll()). */
+int fw_app_ready(const fw_app_t *app);
+
+/** 1 when work is left that needs no new input (call fw_app_poll() again
+ *  without waiting): a parked frame, a run end being completed, or a head
+ *  sample that can be stepped now. */
+int fw_app_pending(const fw_app_t *app);
 
 /** The acknowledgement of the samples consumed since the last one (one
  *  cumulative FW_ACK for everything read in one go, not one per sample:
  *  the lock-step window only needs the last sequence consumed). */
 void fw_app_flush_ack(fw_app_t *app, fw_outbox_t *out);
 
-/** Checks the IMU timeout at wall time now_s. */
-void fw_app_poll(fw_app_t *app, double now_s, fw_outbox_t *out);
+/** Periodic work at wall time now_s: the IMU timeout, samples waiting longer
+ *  than link.reorder_timeout_s declared, and work left by earlier calls, at
+ *  most FW_APP_MAX_STEPS_PER_CALL steps; returns the steps taken. */
+uint32_t fw_app_poll(fw_app_t *app, double now_s, fw_outbox_t *out);
 
 /** Re-initialises the navigation from the configured initial state at the
  *  current encoder angle (MAVLink navigation reset); the step count goes on. */

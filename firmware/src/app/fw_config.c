@@ -10,6 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fw_reorder.h"
+
 #define PI 3.14159265358979323846
 
 void fw_config_default(fw_config_t *config)
@@ -33,6 +35,8 @@ void fw_config_default(fw_config_t *config)
     config->link.encoder_jump_rad = 0.05;
     config->link.max_gap_steps = 1000u;
     config->link.status_period_s = 1.0;
+    config->link.reorder_depth = 64u;
+    config->link.reorder_timeout_s = 0.5;
     config->system_id = 1u;
     config->component_id = 200u; /* MAV_COMP_ID_IMU */
 }
@@ -295,6 +299,16 @@ int fw_config_set(fw_config_t *config, const char *key, const char *value, char 
         if (set_doubles(key, value, &config->link.status_period_s, 1, 0, error, size) != 0 ||
             !(config->link.status_period_s > 0.0 && config->link.status_period_s <= 3600.0)) {
             return fail(error, size, key, "expected a period in (0, 3600] s");
+        }
+        return 0;
+    }
+    if (strcmp(key, "link.reorder_depth") == 0) {
+        return set_u32(key, value, &config->link.reorder_depth, 1u, FW_REORDER_CAPACITY, error, size);
+    }
+    if (strcmp(key, "link.reorder_timeout_s") == 0) {
+        if (set_doubles(key, value, &config->link.reorder_timeout_s, 1, 0, error, size) != 0 ||
+            !(config->link.reorder_timeout_s > 0.0 && config->link.reorder_timeout_s <= 60.0)) {
+            return fail(error, size, key, "expected a time in (0, 60] s");
         }
         return 0;
     }

@@ -42,6 +42,8 @@ typedef struct {
     double encoder_jump_rad;       /**< largest plausible encoder change per step */
     uint32_t max_gap_steps;        /**< a larger sequence jump resynchronises instead of filling */
     double status_period_s;        /**< FW_STATUS period, simulated time */
+    uint32_t reorder_depth;        /**< samples the reorder buffer keeps, 1 .. FW_REORDER_CAPACITY (fw_reorder.h) */
+    double reorder_timeout_s;      /**< wall time a sample waits for a missing frame before it is declared missing */
 } fw_link_config_t;
 
 typedef struct {

@@ -154,7 +154,8 @@ int can_link_send_with_retry(rins_can_link_t *link, const void *bytes, size_t si
         }
         wait = remaining_ms(deadline);
         if (wait == 0) {
-            return RINS_CAN_ERR_TX;
+            link->stats.tx_busy++;
+            return RINS_CAN_ERR_TX_BUSY;
         }
         link->stats.tx_retries++;
         if (err == ENOBUFS) {

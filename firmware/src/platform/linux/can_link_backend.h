@@ -28,7 +28,8 @@ int can_link_fail(rins_can_link_t *link, int code);
 int can_link_socket_prepare(rins_can_link_t *link);
 
 /** Sends size bytes as one datagram (to) or frame (to == NULL: write()),
- *  waiting up to RINS_CAN_TX_WAIT_MS while the queue is full. */
+ *  waiting up to RINS_CAN_TX_WAIT_MS while the queue is full (then
+ *  RINS_CAN_ERR_TX_BUSY: nothing sent, try again later). */
 int can_link_send_with_retry(rins_can_link_t *link, const void *bytes, size_t size, const struct sockaddr_in *to);
 
 /** 1 if err means "would block" (EAGAIN, EWOULDBLOCK). */

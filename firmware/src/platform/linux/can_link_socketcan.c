@@ -99,6 +99,9 @@ int can_socketcan_send(rins_can_link_t *link, const rins_can_frame_t *frame)
         memcpy(cf.data, frame->data, frame->len);
         rc = can_link_send_with_retry(link, &cf, CAN_MTU, NULL);
     }
+    if (rc == RINS_CAN_ERR_TX_BUSY) {
+        return rc; /* not written: the caller sends it again */
+    }
     if (rc != RINS_CAN_OK) {
         link->stats.tx_errors++;
         return rc;

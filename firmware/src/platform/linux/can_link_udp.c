@@ -164,10 +164,14 @@ int can_udp_flush(rins_can_link_t *link)
     (void)rins_cannelloni_encode_header(link->tx_seq, link->tx_count, link->tx_buffer, sizeof link->tx_buffer);
     fill_sockaddr(&to, link->peer_addr, link->peer_port);
     rc = can_link_send_with_retry(link, link->tx_buffer, link->tx_length, &to);
+    if (rc == RINS_CAN_ERR_TX_BUSY) {
+        /* Kept, not dropped: on a lock-step link a datagram that cannot go
+         * now must go later (the caller flushes again). */
+        return rc;
+    }
     if (rc != RINS_CAN_OK) {
-        /* Dropped, not kept: a datagram that cannot go now would only block
-         * the newer frames behind it.  The seq is not advanced, since the
-         * peer never saw this one. */
+        /* A hard failure: dropped and counted.  The seq is not advanced,
+         * since the peer never saw this one. */
         link->stats.tx_errors++;
         udp_tx_reset(link);
         return rc;

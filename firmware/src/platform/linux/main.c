@@ -13,7 +13,12 @@
  * One thread, one poll loop over the CAN link, the MAVLink socket and a
  * signalfd: SIGINT and SIGTERM are read from the signalfd (no handler, no
  * global flag), so the loop stops cleanly, sends its last status, flushes
- * and closes.  The navigation runs on the samples' clock (sample count x
+ * and closes.  Each turn of the loop is bounded: at most FRAMES_PER_TURN
+ * frames read and STEPS_PER_TURN navigation steps (the app takes at most
+ * FW_APP_MAX_STEPS_PER_CALL per call, fw_app.h), so however the input
+ * floods, acks, MAVLink and signals are served every turn.  Frames to send
+ * wait in a queue until the link takes them (can_tx_queue.h): none is lost
+ * to a full transmit queue; while the queue is nearly full, no input is read.  The navigation runs on the samples' clock (sample count x
  * step), never on the wall clock; the wall clock only times out late samples.
  */
 #define _POSIX_C_SOURCE 200809L
@@ -28,12 +33,18 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "can_tx_queue.h"
 #include "config_file.h"
 #include "fw_app.h"
 #include "fw_config.h"
 #include "fw_mavlink.h"
 #include "mavlink_udp.h"
 #include "rins_can.h"
+
+/* The bounds of one main-loop turn (see the top of this file). */
+#define FRAMES_PER_TURN 256u
+#define STEPS_PER_TURN 256u
+#define POLL_CALLS_PER_TURN (STEPS_PER_TURN / FW_APP_MAX_STEPS_PER_CALL)
 
 typedef struct {
     const char *can_spec;
@@ -142,16 +153,14 @@ static int parse_arguments(int argc, char **argv, options_t *o, fw_config_t *con
     return 0;
 }
 
-/* Sends what the application produced; returns -1 on a CAN send failure. */
-static int drain(fw_outbox_t *out, fw_app_t *app, rins_can_link_t *link, fw_mavlink_t *mav)
+/* Moves what the application produced on: CAN frames into the transmit
+ * queue, telemetry and texts into MAVLink. */
+static void drain(fw_outbox_t *out, fw_app_t *app, can_tx_queue_t *txq, fw_mavlink_t *mav)
 {
     size_t i;
-    int rc = 0;
     for (i = 0u; i < out->n_frames; ++i) {
-        if (rins_can_send(link, &out->frames[i]) == 0) {
-            ++app->counters.frames_sent;
-        } else {
-            rc = -1;
+        if (can_tx_queue_push(txq, &out->frames[i]) != 0) {
+            ++app->counters.outbox_overflow; /* counted, never silent (the back-pressure prevents it) */
         }
     }
     for (i = 0u; i < out->n_telemetry; ++i) {
@@ -163,7 +172,12 @@ static int drain(fw_outbox_t *out, fw_app_t *app, rins_can_link_t *link, fw_mavl
     out->n_frames = 0u;
     out->n_telemetry = 0u;
     out->n_texts = 0u;
-    return rc;
+}
+
+/* Room in the transmit queue for everything one more call can produce. */
+static int may_produce(const can_tx_queue_t *txq)
+{
+    return can_tx_queue_room(txq) >= FW_OUTBOX_FRAMES;
 }
 
 static int make_signalfd(void)
@@ -185,6 +199,7 @@ static int run(const options_t *o, const fw_config_t *config)
     fw_app_t app;
     fw_outbox_t out;
     rins_can_link_t link;
+    can_tx_queue_t txq;
     fw_mavlink_udp_t udp;
     fw_mavlink_t *mav = &udp.mav;
     char error[512];
@@ -194,12 +209,14 @@ static int run(const options_t *o, const fw_config_t *config)
     double last_hello = 0.0;
     double last_idle_heartbeat = 0.0;
     int ended_reported = 0;
+    int more_work = 0;
 
     if (fw_app_init(&app, config, error, sizeof error) != 0) {
         fprintf(stderr, "rins-fw: invalid configuration: %s\n", error);
         return 2;
     }
     memset(&out, 0, sizeof out);
+    can_tx_queue_init(&txq);
     rc = rins_can_open(&link, o->can_spec);
     if (rc != 0) {
         fprintf(stderr, "rins-fw: --can %s: %s\n", o->can_spec, rins_can_strerror(rc));
@@ -231,13 +248,18 @@ static int run(const options_t *o, const fw_config_t *config)
         rins_can_frame_t frame;
         double now;
         int ready;
+        int tx_busy = 0;
+        uint32_t frames = 0u;
+        uint32_t steps = 0u;
+        uint32_t calls;
         fds[0].fd = rins_can_fileno(&link);
         fds[0].events = POLLIN;
         fds[1].fd = udp.fd;
         fds[1].events = POLLIN;
         fds[2].fd = sig_fd;
         fds[2].events = POLLIN;
-        ready = poll(fds, 3, 50);
+        /* no wait while work is left from the last turn (budget, backlog, busy link) */
+        ready = poll(fds, 3, more_work ? 0 : 50);
         now = wall_seconds();
         if (ready < 0 && errno != EINTR) {
             fprintf(stderr, "rins-fw: poll: %s\n", strerror(errno));
@@ -252,22 +274,33 @@ static int run(const options_t *o, const fw_config_t *config)
             }
             break;
         }
-        if (ready > 0 && (fds[0].revents & POLLIN) != 0) {
-            /* Everything that is there, then one flush: acks go out batched. */
-            while (rins_can_receive(&link, &frame, 0) == 1) {
-                (void)fw_app_on_frame(&app, &frame, now, &out);
-                if (out.n_frames > FW_OUTBOX_FRAMES / 2u || out.n_telemetry > 0u || out.n_texts > 0u) {
-                    if (drain(&out, &app, &link, mav) != 0) {
-                        status = 1;
-                    }
-                }
+        /* Input, within the turn's budget (a UDP link may hold frames of a
+         * datagram read earlier while its socket is not readable: always
+         * try).  Acks go out batched, once per turn. */
+        while (frames < FRAMES_PER_TURN && steps < STEPS_PER_TURN && fw_app_ready(&app) && may_produce(&txq)) {
+            /* a receive error (e.g. ICMP port unreachable on UDP) is not fatal: try again next turn */
+            if (rins_can_receive(&link, &frame, 0) != 1) {
+                break;
             }
-            fw_app_flush_ack(&app, &out);
+            steps += fw_app_on_frame(&app, &frame, now, &out);
+            ++frames;
+            if (out.n_frames > FW_OUTBOX_FRAMES / 2u || out.n_telemetry > 0u || out.n_texts > 0u) {
+                drain(&out, &app, &txq, mav);
+            }
         }
+        /* Work left by the frames (a gap being filled, a full reorder
+         * buffer, a run end) and timeouts, still within the budget. */
+        for (calls = 0u; calls < POLL_CALLS_PER_TURN && may_produce(&txq); ++calls) {
+            steps += fw_app_poll(&app, now, &out);
+            drain(&out, &app, &txq, mav);
+            if (steps >= STEPS_PER_TURN || !fw_app_pending(&app)) {
+                break;
+            }
+        }
+        fw_app_flush_ack(&app, &out);
         if (ready > 0 && (fds[1].revents & POLLIN) != 0) {
             fw_mavlink_udp_poll(&udp, &app, &out);
         }
-        fw_app_poll(&app, now, &out);
         if (!app.started && now - last_hello >= 0.1) {
             fw_app_hello(&app, &out);
             last_hello = now;
@@ -277,12 +310,12 @@ static int run(const options_t *o, const fw_config_t *config)
             fw_mavlink_pack_status(mav, &app, fw_app_faults(&app));
             last_idle_heartbeat = now;
         }
-        if (drain(&out, &app, &link, mav) != 0) {
-            status = 1;
-        }
-        (void)rins_can_flush(&link);
+        drain(&out, &app, &txq, mav);
+        app.counters.frames_sent += (uint32_t)can_tx_queue_pump(&txq, &link, &tx_busy);
         fw_mavlink_flush(mav);
-        if (app.ended && !ended_reported) {
+        more_work = frames >= FRAMES_PER_TURN || steps >= STEPS_PER_TURN || !fw_app_ready(&app) ||
+                    fw_app_pending(&app) || tx_busy || !may_produce(&txq);
+        if (app.ended && !ended_reported && txq.count == 0u && !tx_busy) {
             ended_reported = 1;
             if (o->exit_on_end) {
                 break;
@@ -292,13 +325,26 @@ static int run(const options_t *o, const fw_config_t *config)
 
     /* Clean stop: last status out, everything flushed and closed. */
     fw_app_status_frames(&app, &out);
-    (void)drain(&out, &app, &link, mav);
-    (void)rins_can_flush(&link);
+    drain(&out, &app, &txq, mav);
+    {
+        /* the last frames get a few more tries (each waits RINS_CAN_TX_WAIT_MS at most) */
+        int tries;
+        int tx_busy = 1;
+        for (tries = 0; tries < 10 && tx_busy; ++tries) {
+            app.counters.frames_sent += (uint32_t)can_tx_queue_pump(&txq, &link, &tx_busy);
+        }
+    }
     fw_mavlink_pack_status(mav, &app, fw_app_faults(&app));
     fw_mavlink_pack_text(mav, 5u, "rins-fw stopped");
     fw_mavlink_flush(mav);
     if (!o->quiet) {
         const fw_counters_t *c = &app.counters;
+        rins_can_stats_t ls;
+        rins_can_get_stats(&link, &ls);
+        fprintf(stderr, "rins-fw: CAN transmit: %lu retries on a full queue, %lu waits of %d ms given up and "
+                        "sent later, %lu failed; %lu frames left unsent\n",
+                (unsigned long)ls.tx_retries, (unsigned long)ls.tx_busy, RINS_CAN_TX_WAIT_MS,
+                (unsigned long)(ls.tx_errors + txq.failed), (unsigned long)txq.count);
         fprintf(stderr,
                 "rins-fw: %lu steps; IMU frames %lu, missing %lu, duplicate %lu, out of order %lu, timeouts %lu; "
                 "encoder stale %lu, jumps %lu; unknown %lu, malformed %lu; frames sent %lu; outbox overflow %lu\n",

@@ -25,9 +25,11 @@
  * datagram (sending the pending one first if the frame would not fit in
  * 1472 bytes, the largest UDP payload that fits a 1500-byte Ethernet MTU),
  * rins_can_flush() sends it.  The SocketCAN backend writes each frame at
- * once.  Neither backend drops a frame silently: a full transmit queue is
- * waited on (up to RINS_CAN_TX_WAIT_MS) and retried, and a final failure is
- * returned and counted.
+ * once.  Neither backend drops a frame: a full transmit queue is waited on
+ * (up to RINS_CAN_TX_WAIT_MS) and retried; when it stays full the call
+ * returns RINS_CAN_ERR_TX_BUSY with the frame not taken (UDP: the pending
+ * datagram kept), and the caller sends it again later (a lock-step link
+ * must never lose a frame to a slow peer: platform/linux/can_tx_queue.h).
  *
  * No heap, no globals: all state lives in a rins_can_link_t the caller
  * owns.  A link is not thread-safe and must not be copied while open.
@@ -75,7 +77,9 @@ typedef enum {
     RINS_CAN_ERR_SOCKET = -113,        /**< socket(), fcntl() or setsockopt() failed (see os_errno) */
     RINS_CAN_ERR_BIND = -114,          /**< bind() failed, e.g. port in use (see os_errno) */
     /* I/O */
-    RINS_CAN_ERR_TX = -120,            /**< send failed, also after waiting for the queue; counted in tx_errors */
+    RINS_CAN_ERR_TX = -120,            /**< send failed (not a full queue); counted in tx_errors */
+    RINS_CAN_ERR_TX_BUSY = -122,       /**< the transmit queue stayed full for RINS_CAN_TX_WAIT_MS: the frame
+                                            (UDP: the pending datagram) is kept, nothing lost; send again later */
     RINS_CAN_ERR_RX = -121,            /**< poll() or receive failed (see os_errno) */
     /* codec (the frame codes -130..-132 are rins_can_frame.h's) */
     RINS_CAN_ERR_CAPACITY = -133,      /**< output buffer too small, or more than 65535 frames */
@@ -103,8 +107,9 @@ const char *rins_can_strerror(int code);
  * Counters since open.  All monotonic.
  *   tx_frames     frames handed to the kernel (UDP: counted when their datagram is sent)
  *   tx_datagrams  UDP datagrams sent (0 on SocketCAN)
- *   tx_errors     sends that finally failed; UDP: per datagram, whose frames are dropped
+ *   tx_errors     sends that failed for good; UDP: per datagram, whose frames are dropped
  *   tx_retries    retries after a full queue (EAGAIN / ENOBUFS), one per retry
+ *   tx_busy       sends given up after RINS_CAN_TX_WAIT_MS of a full queue, kept for a later try
  *   rx_frames     data frames returned by rins_can_receive()
  *   rx_datagrams  well-formed UDP datagrams from the peer, empty ones included (0 on SocketCAN)
  *   rx_malformed  UDP datagrams from the peer dropped whole as malformed; SocketCAN:
@@ -119,6 +124,7 @@ typedef struct {
     uint64_t tx_datagrams;
     uint64_t tx_errors;
     uint64_t tx_retries;
+    uint64_t tx_busy;
     uint64_t rx_frames;
     uint64_t rx_datagrams;
     uint64_t rx_malformed;
@@ -179,15 +185,16 @@ int rins_can_set_udp_peer(rins_can_link_t *link, uint16_t port);
  * Sends a data frame.  UDP: appends it to the pending datagram, sending that
  * first if the frame would not fit (call rins_can_flush() to send the rest);
  * SocketCAN: writes it now.  Returns 0, RINS_CAN_ERR_BAD_* for an invalid
- * frame (nothing sent), RINS_CAN_ERR_NO_PEER, or RINS_CAN_ERR_TX when the
- * kernel refused it after RINS_CAN_TX_WAIT_MS (UDP: the pending datagram that
- * had to go first was dropped and counted; this frame was not taken).
+ * frame (nothing sent), RINS_CAN_ERR_NO_PEER, RINS_CAN_ERR_TX_BUSY when the
+ * queue stayed full for RINS_CAN_TX_WAIT_MS (this frame not taken; UDP: the
+ * pending datagram that had to go first is kept), or RINS_CAN_ERR_TX.
  */
 int rins_can_send(rins_can_link_t *link, const rins_can_frame_t *frame);
 
-/** UDP: sends the pending datagram, if any (dropped and counted when the
- *  kernel refuses it, RINS_CAN_ERR_TX); SocketCAN: nothing to do.  Returns 0
- *  or a negative code. */
+/** UDP: sends the pending datagram, if any (kept when the queue stays full,
+ *  RINS_CAN_ERR_TX_BUSY: flush again later; dropped and counted when the
+ *  kernel refuses it otherwise, RINS_CAN_ERR_TX); SocketCAN: nothing to do.
+ *  Returns 0 or a negative code. */
 int rins_can_flush(rins_can_link_t *link);
 
 /**
