@@ -8,8 +8,8 @@ import json
 import sys
 from pathlib import Path
 
-from .common import (EXIT_CHECK_FAILED, EXIT_ENVIRONMENT, EXIT_OK, CliError, add_command, load_scenario, number,
-                     prepare_outputs, progress_bar)
+from .common import (EXIT_CHECK_FAILED, EXIT_ENVIRONMENT, EXIT_INTERRUPTED, EXIT_OK, CliError, add_command,
+                     load_scenario, number, prepare_outputs, progress_bar)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -19,6 +19,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", type=Path)
     p.add_argument("--duration", help="override the scenario's duration, e.g. '10 min'")
     p.add_argument("--can", default="udp", help="'udp' (cannelloni on 127.0.0.1, default) or socketcan:IFNAME")
+    p.add_argument("--attach", metavar="DEVICE",
+                   help="drive a device under test the host does not start: udp:HOST:PORT[:LOCALPORT] (the device "
+                        "at HOST:PORT sends to LOCALPORT, default PORT+1) or socketcan:IFNAME; start it with the "
+                        "configuration of --write-config (docs/hil.md)")
+    p.add_argument("--write-config", type=Path, metavar="FILE",
+                   help="write the firmware configuration for the scenario to FILE and exit (for --attach)")
     p.add_argument("--window", type=number(1, 1000, "an integer in [1, 1000]", integer=True), default=None,
                    help="samples in flight before waiting for acks (default 128 over UDP, 32 over SocketCAN)")
     p.add_argument("--speed", type=number(0.0, 1000.0, "0 (as fast as possible) .. 1000"), default=0.0,
@@ -27,36 +33,47 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--inject", action="append", default=[], metavar="FAULT",
                    help="inject a fault: " + "; ".join(f"{k} ({v})" for k, v in INJECTION_KINDS.items()))
     p.add_argument("--out", type=Path, default=Path("out/hil"), help="CAN log, telemetry and truth CSV (default out/hil)")
-    p.add_argument("--no-can-log", action="store_true", help="do not write the candump log")
+    p.add_argument("--can-log", choices=("auto", "plain", "gz", "off"), default="auto",
+                   help="the candump log: can.log (plain), can.log.gz (gz), none (off); auto (default): plain for "
+                        "runs up to an hour, none beyond")
+    p.add_argument("--no-can-log", action="store_true", help="do not write the candump log (--can-log off)")
     p.add_argument("--json", type=Path, help="write the summary as JSON")
     p.add_argument("--no-progress", action="store_true")
 
 
 def _options(args: argparse.Namespace, samples: int):
     """HilOptions from the command line, every value checked."""
-    from ..link.hil import BusUnavailable, HilOptions, check_can_transport, check_injections, parse_injection
+    from ..link.hil import (AttachedDevice, BusUnavailable, HilOptions, check_can_transport, check_injections,
+                            parse_attach_spec, parse_injection)
     from ..link.mavlink_monitor import parse_address
 
     try:
         parse_address(args.mavlink)
     except ValueError:
         raise CliError(f"--mavlink {args.mavlink!r}: expected udpin:HOST:PORT, e.g. udpin:127.0.0.1:14550") from None
+    device = None
     try:
         injections = [parse_injection(x) for x in args.inject]
         check_injections(injections, samples)
-        check_can_transport(args.can)
+        if args.attach:
+            device = AttachedDevice(parse_attach_spec(args.attach))
+        else:
+            check_can_transport(args.can)
     except BusUnavailable as exc:
         raise CliError(exc.what, exc.how_to_fix, EXIT_ENVIRONMENT) from None
     except ValueError as exc:
         raise CliError(str(exc)) from None
     return HilOptions(can=args.can, window=args.window, speed=args.speed, mavlink=args.mavlink,
-                      injections=injections, out=args.out, can_log=not args.no_can_log)
+                      injections=injections, out=args.out, can_log="off" if args.no_can_log else args.can_log,
+                      device=device, hello_timeout_s=60.0 if device is not None else 10.0)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..link.hil import HilError, HilRun
+    from ..link.hil import HilError, HilInterrupted, HilRun
 
     s = load_scenario(args.scenario, args.duration)
+    if args.write_config is not None:
+        return _write_config(s, args.write_config)
     opts = _options(args, s.n_steps)
     try:
         hil_run = HilRun(s, opts)
@@ -65,19 +82,35 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise CliError(str(exc)) from None
     prepare_outputs(folders={"--out": args.out}, files={"--json": args.json})
+    interrupted = False
     with progress_bar(s.n_steps, f"HIL {s.name}", "sample", args.no_progress) as bar:
         try:
             result = hil_run.run(progress=bar.update)
         except HilError as exc:
             raise CliError(str(exc), "see docs/hil.md", EXIT_ENVIRONMENT) from None
+        except HilInterrupted as exc:
+            result, interrupted = exc.result, True
     _print_summary(result)
-    if args.json:
-        summary = result.summary()
-        summary.pop("stream", None)
-        args.json.write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    summary_file = args.json if args.json else args.out / "summary.json"
+    summary_file.write_text(json.dumps(result.summary(), indent=2, default=str) + "\n")
+    if interrupted:
+        print(f"rins hil: interrupted at sample {result.samples_sent} of {result.samples}: {result.transport} stopped, "
+              f"partial outputs and summary in {args.out}" + (f" and {args.json}" if args.json else ""),
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
     if result.lost != 0:
         print(f"rins hil: {result.lost} samples lost", file=sys.stderr)
         return EXIT_CHECK_FAILED
+    return EXIT_OK
+
+
+def _write_config(s, path: Path) -> int:
+    """--write-config: the configuration an attached firmware must run."""
+    from ..link.hil import HilRun
+
+    prepare_outputs(files={"--write-config": path})
+    path.write_text(HilRun.config_text_for(s))
+    print(f"rins hil: firmware configuration for '{s.name}' written to {path}")
     return EXIT_OK
 
 
@@ -89,8 +122,13 @@ def _print_summary(result) -> None:
     print(f"  frames: host sent {result.host['frames_sent']}, received {result.host['frames_received']}; "
           f"lost {result.lost}; firmware: IMU received {fw.get('imu_received')}, missing {fw.get('imu_missing')}, "
           f"duplicate {fw.get('imu_duplicate')}, out of order {fw.get('imu_out_of_order')}, "
-          f"timeouts {fw.get('imu_timeouts')}, encoder stale {fw.get('encoder_stale')}, jumps {fw.get('encoder_jump')}, "
-          f"unknown {fw.get('unknown_frames')}, malformed {fw.get('malformed_frames')}")
+          f"reordered {fw.get('imu_reordered')}, timeouts {fw.get('imu_timeouts')}, encoder stale "
+          f"{fw.get('encoder_stale')}, jumps {fw.get('encoder_jump')}, unknown {fw.get('unknown_frames')}, "
+          f"malformed {fw.get('malformed_frames')}; host: acks {result.host['acks']}, asked again "
+          f"{result.host['ack_requests']}, unknown {result.host['unknown_frames']}")
+    log = result.files.get("can_log")
+    print(f"  candump log: {log}" if log else
+          "  candump log: none (--can-log auto writes it for runs up to an hour; --can-log gz for can.log.gz)")
     if result.nav_errors:
         e = result.nav_errors
         print(f"  navigation vs truth: max |dPe| {e['dPe_max_m']:.2f} m, max |dPn| {e['dPn_max_m']:.2f} m, "

@@ -72,6 +72,14 @@ class MavlinkMonitor:
             self._raw.append((time.monotonic(), data, sender))
             self.last_sender = sender
 
+    def take(self) -> list[tuple[float, bytes, tuple]]:
+        """Removes and returns the datagrams received so far, for a consumer
+        that streams them (a long HIL run) instead of keeping them all."""
+        n = len(self._raw)
+        taken = self._raw[:n]
+        del self._raw[:n]  # the receiving thread only appends: nothing after n is lost
+        return taken
+
     @property
     def datagrams(self) -> int:
         return len(self._raw)

@@ -50,7 +50,7 @@ def sil_telemetry(s: sc.Scenario, every: int) -> dict[int, np.void]:
 
 def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
     s = paper(600.0)
-    r = run_hil(s, HilOptions(can_log=False))
+    r = run_hil(s, HilOptions(can_log=False, keep_telemetry=True))
     assert r.lost == 0
     assert r.firmware["imu_received"] == s.n_steps
     assert r.firmware["imu_missing"] == 0 and r.firmware["imu_duplicate"] == 0 and r.firmware["imu_out_of_order"] == 0
@@ -93,7 +93,7 @@ def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
     [
         ("drop-imu:3@500", "imu_missing", 3, 0x0001, "samples missing: held"),
         ("duplicate-imu@800", "imu_duplicate", 1, 0x0002, "repeated"),
-        ("reorder-imu@1100", "imu_out_of_order", 1, 0x0004, "out of order"),
+
         ("late-imu:0.8@600", "imu_timeouts", 1, 0x0008, "late"),
         ("stale-encoder:5@700", "encoder_stale", 3, 0x0010, "stale"),
         ("jump-encoder@900", "encoder_jump", 1, 0x0020, "jumped"),
@@ -103,7 +103,7 @@ def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
 )
 def test_each_injected_fault_is_detected_counted_flagged_announced_and_survived(fault, counter, expected, fault_bit, text):
     s = paper(20.0)
-    r = run_hil(s, HilOptions(can_log=False, injections=[parse_injection(fault)]))
+    r = run_hil(s, HilOptions(can_log=False, injections=[parse_injection(fault)], keep_telemetry=True))
     fw = r.firmware
     assert fw[counter] == expected, fw
     assert fw["faults_seen"] & fault_bit, hex(fw["faults_seen"])
@@ -116,9 +116,27 @@ def test_each_injected_fault_is_detected_counted_flagged_announced_and_survived(
     # nothing else went wrong
     others = {"imu_missing", "imu_duplicate", "imu_out_of_order", "imu_timeouts", "encoder_stale", "encoder_jump",
               "unknown_frames", "malformed_frames"} - {counter}
-    if fault.startswith("reorder"):
-        others -= {"imu_missing"}  # K+1 first: K is filled, then K arrives late
     assert all(fw[k] == 0 for k in others), fw
+    assert fw["imu_reordered"] == 0
+
+
+def test_a_reordered_sample_is_absorbed_not_a_fault():
+    """reorder-imu: K+1 before K.  The firmware's reorder buffer puts K back
+    in its place: counted as reordered (FW_STATUS2 imu_reordered), announced
+    once as information, no sample missing or dropped, no fault bit; and the
+    run computes the bits of the run without the fault (the same
+    telemetry)."""
+    s = paper(20.0)
+    clean = run_hil(s, HilOptions(can_log=False, keep_telemetry=True))
+    r = run_hil(s, HilOptions(can_log=False, injections=[parse_injection("reorder-imu@1100")], keep_telemetry=True))
+    fw = r.firmware
+    assert fw["imu_reordered"] == 1
+    assert fw["imu_missing"] == 0 and fw["imu_out_of_order"] == 0 and fw["imu_duplicate"] == 0
+    assert r.lost == 0 and fw["faults_seen"] == 0
+    assert len([t for t in r.statustext if "re-sequenced" in t]) == 1
+    key = lambda m: (m.time_boot_ms, m.lat, m.lon, m.vx, m.vy)  # noqa: E731
+    assert [key(m) for m in r.stream.of_type("GLOBAL_POSITION_INT")] == \
+        [key(m) for m in clean.stream.of_type("GLOBAL_POSITION_INT")]
 
 
 def test_cli_writes_candump_log_telemetry_truth_and_json(tmp_path):

@@ -47,7 +47,7 @@ def main() -> int:
 
         s = replace(sc.load(REPO / "scenarios" / "paper" / "scheme3.toml"), duration_s=60.0 * minutes)
         t0 = time.monotonic()
-        r = run_hil(s, HilOptions(can="socketcan:vcan0", can_log=False))
+        r = run_hil(s, HilOptions(can="socketcan:vcan0", can_log=False, keep_telemetry=True))
         verdict.update(samples=s.n_steps, wall_s=r.wall_s, realtime_factor=r.realtime_factor, lost=r.lost,
                        firmware={k: v for k, v in r.firmware.items() if k != "stderr"}, host=r.host)
         sil = sil_telemetry(s, every=10)

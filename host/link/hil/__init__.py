@@ -13,9 +13,10 @@ MAVLink); docs/hil.md lists them.
     frames      numpy_dtype, block_frames: the DBC's byte layouts, blocks of frames
     schedule    CommandSchedule: the firmware's turntable commands at fixed steps
     bus         open_bus, Sender: the transport, the python-can Bus, batching
-    outputs     write_outputs, nav_errors_from_telemetry
+    device      FirmwareProcess, AttachedDevice, parse_attach_spec: the device under test
+    outputs     TelemetryRecorder, nav_errors_from_telemetry: outputs streamed to disk
     run         HilOptions, HilRun (one method per phase), run_hil, HilResult
-    errors      HilError, BusUnavailable
+    errors      HilError, BusUnavailable, HilInterrupted
 
 The names are re-exported here and imported on first use, so that reading
 INJECTION_KINDS (the command line's help) does not load the DBC and python-can.
@@ -32,9 +33,10 @@ _EXPORTS = {
     "frames": ("ID", "numpy_dtype", "block_frames", "IMU_DTYPE", "ENCODER_DTYPE"),
     "schedule": ("CommandSchedule",),
     "bus": ("open_bus", "Sender", "parse_can_spec", "check_can_transport"),
-    "outputs": ("write_outputs", "nav_errors_from_telemetry"),
-    "run": ("FIRMWARE", "HilOptions", "HilResult", "HilRun", "run_hil", "default_window"),
-    "errors": ("HilError", "BusUnavailable"),
+    "device": ("FirmwareProcess", "AttachedDevice", "parse_attach_spec"),
+    "outputs": ("TelemetryRecorder", "nav_errors_from_telemetry"),
+    "run": ("FIRMWARE", "HilOptions", "HilResult", "HilRun", "run_hil", "default_window", "can_log_mode"),
+    "errors": ("HilError", "BusUnavailable", "HilInterrupted"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_MODULE_OF)
@@ -50,9 +52,10 @@ def __getattr__(name: str):
 if TYPE_CHECKING:
     from .bus import Sender, check_can_transport, open_bus, parse_can_spec  # noqa: F401
     from .config import firmware_config_text  # noqa: F401
-    from .errors import BusUnavailable, HilError  # noqa: F401
+    from .device import AttachedDevice, FirmwareProcess, parse_attach_spec  # noqa: F401
+    from .errors import BusUnavailable, HilError, HilInterrupted  # noqa: F401
     from .frames import ENCODER_DTYPE, ID, IMU_DTYPE, block_frames, numpy_dtype  # noqa: F401
     from .injections import INJECTION_KINDS, Injection, InjectionPlan, check_injections, parse_injection  # noqa: F401
-    from .outputs import nav_errors_from_telemetry, write_outputs  # noqa: F401
-    from .run import FIRMWARE, HilOptions, HilResult, HilRun, default_window, run_hil  # noqa: F401
+    from .outputs import TelemetryRecorder, nav_errors_from_telemetry  # noqa: F401
+    from .run import FIRMWARE, HilOptions, HilResult, HilRun, can_log_mode, default_window, run_hil  # noqa: F401
     from .schedule import CommandSchedule  # noqa: F401

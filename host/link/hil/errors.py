@@ -16,3 +16,12 @@ class BusUnavailable(OSError):
         super().__init__(what)
         self.what = what
         self.how_to_fix = how_to_fix
+
+
+class HilInterrupted(KeyboardInterrupt):
+    """The run was interrupted (Ctrl-C): the device is stopped, and `result`
+    holds what the run had (partial outputs written, counters so far)."""
+
+    def __init__(self, result):
+        super().__init__("interrupted")
+        self.result = result

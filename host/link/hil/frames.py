@@ -13,7 +13,7 @@ from ...sim.turntable import encoder_counts
 from .. import dbc
 
 ID = {name: dbc.codec().frame_id(name) for name in dbc.codec().names()}
-RUN_START, RUN_END = 1, 2  # HOST_CONTROL commands
+RUN_START, RUN_END, ACK_REQUEST = 1, 2, 3  # HOST_CONTROL commands (3: the firmware answers with FW_ACK)
 
 _NUMPY_CODES = {"B": "u1", "b": "i1", "H": "<u2", "h": "<i2", "I": "<u4", "i": "<i4", "Q": "<u8", "q": "<i8",
                 "f": "<f4", "d": "<f8"}

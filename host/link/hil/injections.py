@@ -18,7 +18,7 @@ class Injection:
 INJECTION_KINDS = {
     "drop-imu": "IMU_SAMPLE frames not sent (N at sample K): a sequence gap",
     "duplicate-imu": "IMU_SAMPLE(K) sent twice",
-    "reorder-imu": "IMU_SAMPLE(K+1) sent before IMU_SAMPLE(K)",
+    "reorder-imu": "IMU_SAMPLE(K+1) sent before IMU_SAMPLE(K) (re-sequenced by the firmware: absorbed)",
     "late-imu": "a pause of S seconds (wall) before sample K: a timeout",
     "stale-encoder": "TT_ENCODER frames not sent (N from sample K)",
     "jump-encoder": "TT_ENCODER(K) one radian off",
@@ -86,6 +86,7 @@ class InjectionPlan:
 
     @property
     def expected_missing(self) -> int:
-        """Samples the firmware must fill: the dropped ones, and each one sent
-        after its successor (reorder: filled when the successor arrives, then late)."""
-        return len(self.drop_imu) + len(self.reorder_imu)
+        """Samples the firmware must fill: the dropped ones.  (A sample sent
+        after its successor, reorder-imu, is put back in order by the
+        firmware's reorder buffer: absorbed, not missing.)"""
+        return len(self.drop_imu)

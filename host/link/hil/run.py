@@ -1,5 +1,5 @@
-"""One HIL run as an object: start the firmware, wait for its hello, stream
-the samples in lock-step, end the run, collect the results.
+"""One HIL run as an object: open the device under test, wait for its hello,
+stream the samples in lock-step, end the run, collect the results.
 
 Lock-step (docs/can.md): the simulator sends TT_ENCODER(k), IMU_SAMPLE(k)
 and never has more than `window` samples unacknowledged, so nothing is
@@ -7,13 +7,23 @@ dropped at any speed; `speed` 1 paces by the wall clock, 0 (default) runs
 as fast as the two processes go.  The simulator generates a block of
 samples only when every turntable command that can act on it is in, which
 `latency >= block + window + 1` guarantees without ever stalling.
+
+Acknowledgements are cumulative and may come in any company and order:
+the window wait takes every frame until its deadline (a real bridge
+delivers FW_STATUS, TT_COMMAND and FW_ACK in datagrams of their own, a
+gateway in any order).  Waiting long without progress, the host asks for an
+acknowledgement (HOST_CONTROL 3, counted in host.ack_requests): a lost ack
+costs a retry, not the run.
+
+The device (device.py) is build/rins-fw started here, or one attached
+(`rins hil --attach`); outputs stream to disk as the run goes (outputs.py),
+so memory stays flat on a 24 h run.  Ctrl-C stops the run cleanly: the
+firmware stopped, what the run has written and counted kept
+(HilInterrupted carries the partial result).
 """
 
 from __future__ import annotations
 
-import os
-import subprocess
-import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -25,22 +35,26 @@ from ...sim.simulation import Simulation
 from ...sim.turntable import Command
 from .. import dbc
 from ..mavlink_monitor import MavlinkMonitor
-from .bus import Sender, free_udp_port, open_bus
+from .bus import Sender
 from .config import firmware_config_text
-from .errors import HilError
-from .frames import ID, RUN_END, RUN_START, block_frames, jumped_encoder_frame
+from .device import AttachedDevice, FirmwareProcess
+from .errors import HilError, HilInterrupted
+from .frames import ACK_REQUEST, ID, RUN_END, RUN_START, block_frames, jumped_encoder_frame
 from .injections import Injection, InjectionPlan, check_injections, spec_of
-from .outputs import nav_errors_from_telemetry, write_outputs
+from .outputs import TelemetryRecorder, TelemetrySink
 from .schedule import CommandSchedule
 
 REPO = Path(__file__).resolve().parents[3]
 FIRMWARE = REPO / "build" / "rins-fw"
 HELLO_TIMEOUT_S = 10.0  # for TT_COMMAND(0) at start, and for the firmware's exit at the end
+CAN_LOG_MODES = ("auto", "plain", "gz", "off")
+CAN_LOG_AUTO_LIMIT_S = 3600.0  # "auto": the candump log for runs up to an hour, none beyond
+TELEMETRY_FEED_EVERY = 1000  # samples between two hand-overs of the MAVLink datagrams to the recorder
 
 
 @dataclass
 class HilOptions:
-    can: str = "udp"  # "udp" or "socketcan:IFNAME"
+    can: str = "udp"  # "udp" or "socketcan:IFNAME" (a started firmware's transport)
     window: int | None = None  # default: 128 over UDP; 32 over SocketCAN (vcan's socket queues are short)
     block: int = 128
     latency: int | None = None  # steps; default block + window + 1
@@ -48,15 +62,30 @@ class HilOptions:
     mavlink: str = "udpin:127.0.0.1:0"  # where the monitor listens (and the firmware sends)
     injections: list[Injection] = field(default_factory=list)
     out: Path | None = None
-    can_log: bool = True
+    can_log: str | bool = "auto"  # auto (plain up to an hour, off beyond), plain (can.log), gz (can.log.gz), off
     imu_timeout_s: float = 0.3
     firmware: Path = FIRMWARE
     progress: object = None  # callable(n_steps)
-    ack_timeout_s: float = 10.0
+    ack_timeout_s: float = 10.0  # no acknowledgement progress for this long: the run fails
+    ack_retry_s: float = 1.0  # no progress for this long: ask for an acknowledgement again
+    hello_timeout_s: float = HELLO_TIMEOUT_S
+    device: object = None  # a device (device.py); default: build/rins-fw started on `can`
+    keep_telemetry: bool = False  # keep every MAVLink message in result.stream (tests); off: streamed to disk only
+    telemetry_sinks: list[TelemetrySink] = field(default_factory=list)  # e.g. a tlog writer
 
 
 def default_window(can_spec: str) -> int:
     return 32 if can_spec.startswith("socketcan") else 128
+
+
+def can_log_mode(option: str | bool, duration_s: float) -> str:
+    """The candump log actually written: 'plain', 'gz' or 'off'."""
+    mode = {True: "auto", False: "off"}.get(option, option) if isinstance(option, bool) else option
+    if mode not in CAN_LOG_MODES:
+        raise ValueError(f"can_log {option!r}: allowed: {', '.join(CAN_LOG_MODES)}")
+    if mode == "auto":
+        return "plain" if duration_s <= CAN_LOG_AUTO_LIMIT_S else "off"
+    return mode
 
 
 @dataclass
@@ -75,101 +104,116 @@ class HilResult:
     nav_errors: dict
     commands: list
     files: dict
+    can_log: str = "off"
+    interrupted: bool = False
+    samples_sent: int = 0
 
     def summary(self) -> dict:
-        return self.__dict__.copy()
+        summary = self.__dict__.copy()
+        summary.pop("stream", None)
+        return summary
 
 
 class HilRun:
-    """The firmware (build/rins-fw) as its own process, the simulated IMU and
-    turntable on a python-can Bus, the telemetry into a MAVLink monitor."""
+    """The device under test on a python-can Bus, the simulated IMU and
+    turntable on the host, the telemetry into a MAVLink monitor."""
 
     def __init__(self, scenario: sc.Scenario, options: HilOptions):
-        o = replace(options, window=options.window or default_window(options.can))
+        device = options.device
+        o = replace(options, window=options.window or default_window(
+            options.can if device is None or not isinstance(device, AttachedDevice) else str(device.spec)))
         self.latency = o.latency if o.latency is not None else o.block + o.window + 1
         if self.latency < o.block + o.window + 1:
             raise ValueError(f"latency {self.latency} steps is below block + window + 1 = {o.block + o.window + 1}")
-        if not o.firmware.exists():
+        if device is None and not o.firmware.exists():
             raise FileNotFoundError(f"{o.firmware} not found: run 'make all'")
         if scenario.turntable.encoder_delay_s < 0:
             raise ValueError("HIL needs turntable.encoder_delay >= 0 (a reading latched after the first sample "
                              "would depend on the firmware's first command before it is known)")
         check_injections(o.injections, scenario.n_steps)
         self.s, self.o = scenario, o
+        self.device = device if device is not None else FirmwareProcess(o.firmware, o.can, o.out)
+        self.can_log = can_log_mode(o.can_log, scenario.duration_s) if o.out is not None else "off"
         self.plan = InjectionPlan(o.injections)
         self.schedule = CommandSchedule(scenario, self.latency)
         self.sim = Simulation(scenario, chunk_steps=o.block, turntable_source=self.schedule)
         self.codec = dbc.codec()
         self.host = {"frames_sent": 0, "frames_received": 0, "acks": 0, "duplicate_acks": 0, "out_of_order_acks": 0,
-                     "tt_commands": 0, "unknown_frames": 0, "malformed_frames": 0, "status_frames": 0,
-                     "injected": [spec_of(i) for i in o.injections]}
+                     "ack_requests": 0, "tt_commands": 0, "unknown_frames": 0, "malformed_frames": 0,
+                     "status_frames": 0, "injected": [spec_of(i) for i in o.injections]}
         self.fw_status: dict = {}
         self.fw_status2: dict = {}
         self.faults_seen = 0
         self.last_ack = 0
+        self.last_imu_sent = 0
+        self.samples_sent = 0
         self.wall_s = 0.0
+        self.t0 = time.monotonic()
         self.monitor: MavlinkMonitor | None = None
         self.bus: can.BusABC | None = None
         self.logger: can.Listener | None = None
-        self.firmware: subprocess.Popen | None = None
-        self.config_path: Path | None = None
         self.sender: Sender | None = None
+        self.recorder: TelemetryRecorder | None = None
         self.progress = o.progress
+        self.interrupted = False
+        self._end_sent = False
+        self._status_after_end = False
+        self._closed = False
+
+    @staticmethod
+    def config_text_for(scenario: sc.Scenario, imu_timeout_s: float = 0.3) -> str:
+        """The firmware configuration a run of the scenario drives (what an
+        attached device must be started with)."""
+        sim = Simulation(scenario, chunk_steps=128)
+        return firmware_config_text(scenario, sim.initial_encoder_rad, imu_timeout_s)
 
     # ------------------------------------------------------------ the run
 
     def run(self, progress=None) -> HilResult:
         """The whole run; progress(n) (default: the options') is told of every
-        1000 samples sent."""
+        1000 samples sent.  Ctrl-C: HilInterrupted with the partial result."""
         if progress is not None:
             self.progress = progress
         try:
-            self.start_firmware()
+            self.open_device()
             self.wait_for_hello()
             self.stream_samples()
             self.end_run()
+        except KeyboardInterrupt:
+            self.interrupted = True
         except BaseException:
-            self._discard()
+            self._close(failed=True)
             raise
-        finally:
-            self._stop_firmware()
-        return self.collect_results()
+        result = self.collect_results()
+        if self.interrupted:
+            raise HilInterrupted(result)
+        return result
 
-    def start_firmware(self) -> None:
-        """Opens the monitor and the bus, writes the configuration, starts rins-fw."""
+    def open_device(self) -> None:
+        """Opens the monitor, the outputs and the device (started, for build/rins-fw)."""
         o = self.o
         self.monitor = MavlinkMonitor(o.mavlink)
-        fw_port = free_udp_port() if o.can == "udp" else None
-        self.bus, fw_can = open_bus(o.can, fw_port)
         if o.out is not None:
             o.out.mkdir(parents=True, exist_ok=True)
-        self.config_path = self._write_config()
-        self.logger = can.Logger(str(o.out / "can.log")) if (o.out is not None and o.can_log) else None
+        self.recorder = TelemetryRecorder(self.s, o.out, keep_messages=o.keep_telemetry, sinks=o.telemetry_sinks)
+        config_text = firmware_config_text(self.s, self.sim.initial_encoder_rad, o.imu_timeout_s)
+        if o.out is not None and not isinstance(self.device, FirmwareProcess):
+            (o.out / "rins-fw.conf").write_text(config_text)  # what the attached device should be running
+        self.device.open(config_text, self.monitor.port)
+        self.bus = self.device.bus
+        if self.can_log != "off":
+            self.logger = can.Logger(str(o.out / ("can.log.gz" if self.can_log == "gz" else "can.log")))
         self.sender = Sender(self.bus, self.logger)
-        cmd = [str(o.firmware), "--config", str(self.config_path), "--can", fw_can,
-               "--mavlink", f"udp:127.0.0.1:{self.monitor.port}", "--exit-on-end", "--quiet"]
-        self.firmware = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-    def _write_config(self) -> Path:
-        text = firmware_config_text(self.s, self.sim.initial_encoder_rad, self.o.imu_timeout_s)
-        if self.o.out is not None:
-            path = self.o.out / "rins-fw.conf"
-            path.write_text(text)
-            return path
-        handle, name = tempfile.mkstemp(prefix="rins-fw-", suffix=".conf")
-        with os.fdopen(handle, "w") as f:
-            f.write(text)
-        return Path(name)
 
     def wait_for_hello(self) -> None:
-        """The firmware's hello: TT_COMMAND(0) (then FW_ACK(0))."""
-        deadline = time.monotonic() + HELLO_TIMEOUT_S
+        """The device's hello: TT_COMMAND(0) (then FW_ACK(0))."""
+        deadline = time.monotonic() + self.o.hello_timeout_s
         while not self.schedule.has_initial_command and time.monotonic() < deadline:
-            if self.firmware.poll() is not None:
-                raise HilError(f"rins-fw exited at start: {self.firmware.stderr.read().strip()}")
+            self._check_device("at start")
             self.pump(0.05)
         if not self.schedule.has_initial_command:
-            raise HilError(f"rins-fw did not announce itself (no TT_COMMAND(0) within {HELLO_TIMEOUT_S:g} s)")
+            raise HilError(f"{self.device.label} did not announce itself (no TT_COMMAND(0) within "
+                           f"{self.o.hello_timeout_s:g} s)")
         self.schedule.known_through = self.latency  # commands issued at steps <= 0 are in
 
     def stream_samples(self) -> None:
@@ -201,104 +245,126 @@ class HilRun:
                 batch = sender.batch
                 batch.append((id_encoder, encoder_frames[i]))
                 batch.append((id_imu, imu_frames[i]))
+                self.last_imu_sent = seq
             if len(sender.batch) >= 48:
                 sender.flush()
                 self.pump(0.0)
+            self.samples_sent = seq
             seq += 1
-            if progress is not None and seq % 1000 == 0:
-                progress(1000)
+            if seq % TELEMETRY_FEED_EVERY == 0:
+                self.recorder.feed(self.monitor.take())
+                if progress is not None:
+                    progress(TELEMETRY_FEED_EVERY)
         sender.flush()
 
     def end_run(self) -> None:
-        """Drains the last window's acknowledgements, sends RUN_END and waits for
-        the firmware to exit."""
+        """Waits for the acknowledgement of the last sample sent, sends RUN_END
+        and waits for the device's answer (a started firmware: its exit)."""
         n = self.s.n_steps
-        deadline = time.monotonic() + self.o.ack_timeout_s
-        while self.last_ack < n and time.monotonic() < deadline and n not in self.plan.drop_imu:
-            self.pump(0.05)
+        self._wait_for_ack(self.last_imu_sent, "the last sample")
         self.wall_s = time.monotonic() - self.t0
         self.sender.add("HOST_CONTROL", self.codec.pack_raw("HOST_CONTROL", RUN_END, n))
         self.sender.flush()
-        deadline = time.monotonic() + HELLO_TIMEOUT_S
-        while self.firmware.poll() is None and time.monotonic() < deadline:
-            self.pump(0.05)
+        self._end_sent = True
+        deadline = time.monotonic() + self.o.hello_timeout_s
+        if self.device.exits_at_end:
+            while self.device.exit_code() is None and time.monotonic() < deadline:
+                self.pump(0.05)
+        else:
+            while not (self._status_after_end and self.last_ack >= n) and time.monotonic() < deadline:
+                self.pump(0.05)
         self.pump(0.2)
 
     def collect_results(self) -> HilResult:
-        s, o = self.s, self.o
-        fw_stderr = self.firmware.stderr.read() if self.firmware.stderr else ""
-        time.sleep(0.1)
-        stream = self.monitor.parse()
-        self.monitor.close()
-        self.host["frames_sent"] = self.sender.frames_sent
+        s = self.s
+        if self.wall_s == 0.0:
+            self.wall_s = time.monotonic() - self.t0
+        self._close(failed=False)
+        stream = self.recorder.close(truth_until_s=self.samples_sent * s.step_s if self.interrupted else s.duration_s)
+        self.host["frames_sent"] = self.sender.frames_sent if self.sender else 0
         self.host["last_ack"] = self.last_ack
-        self.host["frames_sent_by_id"] = {f"0x{k:03X}": v for k, v in sorted(self.sender.sent.items())}
+        self.host["frames_sent_by_id"] = {f"0x{k:03X}": v for k, v in sorted(self.sender.sent.items())} \
+            if self.sender else {}
         firmware_counters = {**self.fw_status, **self.fw_status2, "faults_seen": self.faults_seen,
-                             "exit_code": self.firmware.returncode, "stderr": fw_stderr.strip()}
+                             "exit_code": self.device.exit_code(), "pid": self.device.pid(),
+                             "stderr": self.device.diagnostics()}
         lost = int(self.fw_status.get("imu_missing", 0)) - self.plan.expected_missing
         transport_stats = getattr(self.bus, "stats", None)
         if transport_stats is not None:
             self.host["transport"] = {k: v for k, v in transport_stats.__dict__.items() if not k.startswith("_")}
+        simulated_s = self.samples_sent * s.step_s
+        files = dict(self.recorder.files)
+        if self.logger is not None:
+            files["can_log"] = str(self.o.out / ("can.log.gz" if self.can_log == "gz" else "can.log"))
+        if self.o.out is not None:
+            files["firmware_config"] = str(self.o.out / "rins-fw.conf")
         result = HilResult(
-            scenario=s.name, transport=o.can, samples=s.n_steps, wall_s=self.wall_s,
-            realtime_factor=(s.n_steps * s.step_s / self.wall_s) if self.wall_s > 0 else float("inf"),
+            scenario=s.name, transport=self.device.label, samples=s.n_steps, wall_s=self.wall_s,
+            realtime_factor=(simulated_s / self.wall_s) if self.wall_s > 0 else float("inf"),
             host=self.host, firmware=firmware_counters, lost=lost,
-            telemetry_messages=len(stream.messages), telemetry_lost=stream.lost, statustext=stream.texts(),
-            nav_errors=nav_errors_from_telemetry(s, stream),
+            telemetry_messages=self.recorder.messages, telemetry_lost=stream.lost, statustext=self.recorder.texts,
+            nav_errors=self.recorder.errors.summary(),
             commands=[{"step": k, "mode": c.mode, "rate_rad_s": c.rate_rad_s, "angle_rad": c.angle_rad}
                       for k, c in self.schedule.applied],
-            files=self._files(stream),
+            files=files, can_log=self.can_log, interrupted=self.interrupted, samples_sent=self.samples_sent,
         )
-        result.stream = stream  # for tests: the parsed MAVLink messages
+        result.stream = stream  # the parsed MAVLink messages, with keep_telemetry
         return result
 
-    def _files(self, stream) -> dict:
-        out_dir = self.o.out
-        if out_dir is None:
-            self.config_path.unlink(missing_ok=True)
-            return {}
-        files = write_outputs(out_dir, self.s, stream)
-        files["firmware_config"] = str(self.config_path)
-        if self.logger is not None:
-            files["can_log"] = str(out_dir / "can.log")
-        return files
-
-    def _discard(self) -> None:
-        """After a failure: the monitor closed, a temporary configuration removed."""
-        if self.monitor is not None:
-            self.monitor.close()
-        if self.o.out is None and self.config_path is not None:
-            self.config_path.unlink(missing_ok=True)
-
-    def _stop_firmware(self) -> None:
-        if self.firmware is not None and self.firmware.poll() is None:
-            self.firmware.terminate()
-            try:
-                self.firmware.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self.firmware.kill()
-        if self.bus is not None:
-            self.bus.shutdown()
+    def _close(self, failed: bool) -> None:
+        """The device stopped and closed, the monitor's last datagrams taken
+        (after a failure too: the outputs keep what came), the logs closed."""
+        if self._closed:
+            return
+        self._closed = True
+        self.device.close()
         if self.logger is not None:
             self.logger.stop()
+        if self.monitor is not None:
+            time.sleep(0.1)  # the last telemetry datagrams
+            if self.recorder is not None:
+                self.recorder.feed(self.monitor.take())
+            self.monitor.close()
+        if failed and self.recorder is not None:
+            self.recorder.close()
+
+    def _check_device(self, when: str) -> None:
+        code = self.device.exit_code()
+        if code is not None:
+            raise HilError(f"{self.device.label} exited {when} (exit code {code}): {self.device.diagnostics()}")
 
     # ------------------------------------------------------ sending side
 
     def _wait_for_window(self, seq: int) -> None:
         """At most `window` samples unacknowledged before sample seq goes out."""
+        if all(k in self.plan.drop_imu for k in range(self.last_ack + 1, seq)):
+            return  # none of them was sent (dropped on purpose): no ack can come for them
+        self._wait_for_ack(seq - self.o.window, f"sample {seq - self.o.window}")
+
+    def _wait_for_ack(self, target: int, what: str) -> None:
+        """Takes every frame until the cumulative ack reaches target; asks for
+        an ack after ack_retry_s without progress; fails after ack_timeout_s
+        without progress (or when the device exits)."""
         o = self.o
-        while seq - self.last_ack > o.window:
-            self.sender.flush()
+        self.sender.flush()
+        last_progress = asked = time.monotonic()
+        while self.last_ack < target:
             before = self.last_ack
-            self.pump(o.ack_timeout_s)
-            if self.last_ack == before and seq - self.last_ack > o.window:
-                if self.firmware.poll() is not None:
-                    raise HilError(f"rins-fw exited: {self.firmware.stderr.read().strip()}")
-                if any(k in self.plan.drop_imu for k in range(self.last_ack + 1, seq)):
-                    # the last samples of the window were dropped on purpose:
-                    # no ack can come for them; go on
-                    break
-                raise HilError(f"no acknowledgement for {o.ack_timeout_s} s (last acked {self.last_ack}, sent {seq - 1})")
+            self.pump(0.05)
+            now = time.monotonic()
+            if self.last_ack != before:
+                last_progress = asked = now
+                continue
+            self._check_device("during the run")
+            if now - last_progress >= o.ack_timeout_s:
+                raise HilError(f"no acknowledgement for {now - last_progress:.1f} s (waiting for {what}; last acked "
+                               f"{self.last_ack}, sent {self.samples_sent}; asked again {self.host['ack_requests']} "
+                               f"times)")
+            if now - asked >= o.ack_retry_s:
+                self.sender.add("HOST_CONTROL", self.codec.pack_raw("HOST_CONTROL", ACK_REQUEST, self.samples_sent))
+                self.sender.flush()
+                self.host["ack_requests"] += 1
+                asked = now
 
     def _simulate_block(self, first: int) -> tuple[list[bytes], list[bytes]]:
         """IMU_SAMPLE and TT_ENCODER payloads of the next block of samples."""
@@ -344,6 +410,7 @@ class HilRun:
             for held in self._reorder_hold:
                 batch.append((ID["IMU_SAMPLE"], held))
             self._reorder_hold = []
+            self.last_imu_sent = seq
         if seq in plan.duplicate_imu:
             batch.append((ID["IMU_SAMPLE"], imu_frame))
 
@@ -361,6 +428,9 @@ class HilRun:
         if self.logger is not None:
             msg.channel = "rins"
             self.logger(msg)
+        if msg.is_extended_id or msg.is_error_frame or msg.is_remote_frame:
+            self.host["unknown_frames"] += 1  # foreign traffic on the bus: counted, ignored
+            return
         try:
             values = self.codec.unpack_raw(msg.arbitration_id, msg.data)
         except dbc.UnknownFrame:
@@ -381,6 +451,9 @@ class HilRun:
         elif fid in (ID["FW_STATUS"], ID["FW_STATUS2"]):
             self.host["status_frames"] += 1
             (self.fw_status if fid == ID["FW_STATUS"] else self.fw_status2).update(self.codec.decode(fid, msg.data))
+            self._status_after_end = self._status_after_end or (self._end_sent and fid == ID["FW_STATUS2"])
+        elif fid in (ID["IMU_SAMPLE"], ID["TT_ENCODER"], ID["HOST_CONTROL"]):
+            pass  # our own frames (a bus that echoes, or a bridge that loops them back)
 
     def _on_ack(self, seq: int, _health: int, faults: int) -> None:
         self.faults_seen |= faults
