@@ -147,10 +147,12 @@ WRAP(fw_ack)
 PROBE(fw_ack, seq)
 PROBE(fw_ack, health)
 PROBE(fw_ack, faults)
+PROBE(fw_ack, commands)
 static const struct field fw_ack_fields[] = {
     FIELD(fw_ack, seq),
     FIELD(fw_ack, health),
     FIELD(fw_ack, faults),
+    FIELD(fw_ack, commands),
 };
 
 WRAP(fw_status)

@@ -336,8 +336,8 @@ def test_tt_command_by_hand() -> None:
 
 
 def test_fw_ack_and_host_control_by_hand() -> None:
-    data = bytes.fromhex("04030201" "0605" "ffff")
-    assert CODEC.decode(0x300, data) == {"seq": 0x01020304, "health": 0x0506, "faults": 0xFFFF}
+    data = bytes.fromhex("04030201" "0605" "ffff" "0807" "0000")
+    assert CODEC.decode(0x300, data) == {"seq": 0x01020304, "health": 0x0506, "faults": 0xFFFF, "commands": 0x0708}
     data = bytes.fromhex("02" "000000" "e8030000")
     assert CODEC.decode(0x80, data) == {"command": 2, "last_seq": 1000}
     assert CODEC.encode("HOST_CONTROL", {"command": "run_end", "last_seq": 1000}) == data

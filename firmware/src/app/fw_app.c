@@ -73,6 +73,7 @@ static void send_ack(fw_app_t *app, fw_outbox_t *out, uint32_t seq)
     ack.seq = seq;
     ack.health = (uint16_t)((sol.health & 0xFFu) | ((uint32_t)(app->faults_step | app->faults_since_ack) & 0xFFu) << 8);
     ack.faults = app->faults_since_ack;
+    ack.commands = app->commands_issued;
     if (rins_can_db_fw_ack_pack(data, &ack, sizeof data) > 0) {
         out_frame(app, out, RINS_CAN_DB_FW_ACK_FRAME_ID, data, (uint8_t)sizeof data);
     }
@@ -174,6 +175,7 @@ void fw_app_prepare_hello(fw_app_t *app)
     ack.seq = 0u;
     ack.health = 0u;
     ack.faults = 0u;
+    ack.commands = 0u;
     (void)rins_can_db_fw_ack_pack(ack_data, &ack, sizeof ack_data);
     app->hello[1].id = RINS_CAN_DB_FW_ACK_FRAME_ID;
     app->hello[1].fd = 1u;
@@ -338,6 +340,7 @@ static void step(fw_app_t *app, uint32_t seq, const double *gyro, const double *
             uint8_t data[RINS_CAN_DB_TT_COMMAND_LENGTH];
             tt_command_frame(seq, &command, data);
             out_frame(app, out, RINS_CAN_DB_TT_COMMAND_FRAME_ID, data, (uint8_t)sizeof data);
+            ++app->commands_issued; /* FW_ACK.commands: the host knows when it has them all */
         }
     }
     if (filling) {

@@ -184,6 +184,7 @@ typedef struct {
     uint16_t faults_announced;
     uint16_t faults_since_status;
     int ack_pending;
+    uint16_t commands_issued;  /* TT_COMMANDs issued at steps (FW_ACK.commands) */
     int timeout_active;
     double last_imu_wall_s;
     /* periods in steps (0: off) */

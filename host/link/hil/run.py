@@ -145,6 +145,9 @@ class HilRun:
         self.fw_status2: dict = {}
         self.faults_seen = 0
         self.last_ack = 0
+        self.last_ack_commands = 0  # FW_ACK.commands of the highest ack
+        self.commands_known_ack = 0  # the highest ack whose TT_COMMANDs are all in
+        self.step_commands = 0  # TT_COMMANDs received that were issued at steps (not the start-up one)
         self.last_imu_sent = 0
         self.samples_sent = 0
         self.wall_s = 0.0
@@ -231,9 +234,11 @@ class HilRun:
         while seq <= n:
             if seq - self.last_ack > window:
                 self._wait_for_window(seq)
-            # commands acting up to step last_ack + latency are known now
-            schedule.known_through = max(schedule.known_through, self.last_ack + latency)
+            # commands acting up to step (acked with all its commands) + latency are known now
+            schedule.known_through = max(schedule.known_through, self.commands_known_ack + latency)
             if seq >= block_end:
+                if seq + o.block - 1 > schedule.known_through:
+                    self._wait_for_commands(seq + o.block - 1)
                 imu_frames, encoder_frames = self._simulate_block(seq)
                 block_first, block_end = seq, seq + len(imu_frames)
             i = seq - block_first
@@ -366,6 +371,18 @@ class HilRun:
                 self.host["ack_requests"] += 1
                 asked = now
 
+    def _wait_for_commands(self, last_step: int) -> None:
+        """A TT_COMMAND overtaken by a later FW_ACK (a reordering transport):
+        the block waits until the commands the ack counts are in."""
+        deadline = time.monotonic() + self.o.ack_timeout_s
+        while self.commands_known_ack + self.latency < last_step:
+            self.pump(0.05)
+            self._check_device("during the run")
+            if time.monotonic() > deadline:
+                raise HilError(f"turntable commands missing for {self.o.ack_timeout_s:g} s: FW_ACK({self.last_ack}) "
+                               f"counts {self.last_ack_commands}, {self.step_commands % 65536} received")
+        self.schedule.known_through = max(self.schedule.known_through, self.commands_known_ack + self.latency)
+
     def _simulate_block(self, first: int) -> tuple[list[bytes], list[bytes]]:
         """IMU_SAMPLE and TT_ENCODER payloads of the next block of samples."""
         chunk = self.sim.chunk(first, min(self.o.block, self.s.n_steps - first + 1))
@@ -444,10 +461,12 @@ class HilRun:
             self._on_ack(*values)
         elif fid == ID["TT_COMMAND"]:
             seq, mode, rate, angle = values
-            if seq == 0 and self.schedule.has_initial_command:
-                return  # the start-up command repeats until the first sample
+            if (seq == 0 and self.schedule.has_initial_command) or seq in self.schedule.issued:
+                return  # the start-up command repeats until the first sample; a duplicate
             self.host["tt_commands"] += 1
+            self.step_commands += seq > 0  # what FW_ACK.commands counts
             self.schedule.add(seq, Command(int(mode), float(rate), float(angle)))
+            self._commands_check()
         elif fid in (ID["FW_STATUS"], ID["FW_STATUS2"]):
             self.host["status_frames"] += 1
             (self.fw_status if fid == ID["FW_STATUS"] else self.fw_status2).update(self.codec.decode(fid, msg.data))
@@ -455,14 +474,22 @@ class HilRun:
         elif fid in (ID["IMU_SAMPLE"], ID["TT_ENCODER"], ID["HOST_CONTROL"]):
             pass  # our own frames (a bus that echoes, or a bridge that loops them back)
 
-    def _on_ack(self, seq: int, _health: int, faults: int) -> None:
+    def _on_ack(self, seq: int, _health: int, faults: int, commands: int) -> None:
         self.faults_seen |= faults
         self.host["acks"] += 1
         if seq == self.last_ack and seq != 0:
             self.host["duplicate_acks"] += 1
         elif seq < self.last_ack:
             self.host["out_of_order_acks"] += 1
-        self.last_ack = max(self.last_ack, seq)
+        if seq >= self.last_ack:
+            self.last_ack = seq
+            self.last_ack_commands = commands
+            self._commands_check()
+
+    def _commands_check(self) -> None:
+        """The highest ack's commands all in (counted apart from the start-up one)?"""
+        if self.step_commands % 65536 == self.last_ack_commands:
+            self.commands_known_ack = max(self.commands_known_ack, self.last_ack)
 
 
 def run_hil(scenario: sc.Scenario, options: HilOptions) -> HilResult:

@@ -33,6 +33,7 @@ class CommandSchedule:
         self.applied: list[tuple[int, Command]] = []
         self.known_through = 0  # every command acting at a step <= this is in
         self._initial_seen = False
+        self.issued: set[int] = set()  # the steps commands were issued at (one at most per step)
 
     @property
     def has_initial_command(self) -> bool:
@@ -40,6 +41,7 @@ class CommandSchedule:
         return self._initial_seen
 
     def add(self, issued_at: int, command: Command) -> int:
+        self.issued.add(issued_at)
         if issued_at == 0:
             self._initial_seen = True
         step = 1 if issued_at == 0 else issued_at + self.latency
