@@ -28,7 +28,8 @@ to back over a CAN bus would, host UDP -> cannelloni -> CAN -> cannelloni
     foreign          other traffic interleaved: an extended-id frame
                      (random 29-bit id) and a classic 0x7AB frame after every
                      5th frame
-    mixed            cannelloni-sort, delay, duplicates and foreign traffic together
+    mixed            cannelloni -s -t 10000 (a buffer timeout tuned for a lock-step
+                     link), delay, duplicates and foreign traffic together
 
 What is reproduced of cannelloni, and where it comes from (its source at
 tag v2.1.2, github.com/mguentner/cannelloni; facts, not code):
@@ -91,6 +92,7 @@ from dataclasses import dataclass, field, replace
 import can
 
 from .cannelloni import HEADER_SIZE, CannelloniFormatError, decode_datagram, pack_frames
+from .hil.bus import send_with_retry
 
 IPV4_UDP_OVERHEAD = 20 + 8
 FRAME_BASE_SIZE = 5  # can_id + len in the buffer and on the wire
@@ -120,7 +122,7 @@ MODES = {
     "delay": ProxyMode("delay", delay_s=0.002, jitter_s=0.003),
     "duplicate": ProxyMode("duplicate", split=True, duplicate_every=7),
     "foreign": ProxyMode("foreign", foreign_every=5),
-    "mixed": ProxyMode("mixed", buffer_timeout_us=100_000, sort=True, delay_s=0.001, jitter_s=0.002,
+    "mixed": ProxyMode("mixed", buffer_timeout_us=10_000, sort=True, delay_s=0.001, jitter_s=0.002,
                        duplicate_every=11, foreign_every=13),
 }
 
@@ -339,12 +341,7 @@ class CanBusEnd:
 
     def send(self, frames: list[can.Message]) -> None:
         for msg in frames:
-            for attempt in range(10000):
-                try:
-                    self.bus.send(msg, timeout=0.1)
-                    break
-                except can.CanOperationError:
-                    time.sleep(0.0005 * min(attempt + 1, 20))
+            send_with_retry(self.bus, msg, attempts=10000)
 
     def close(self) -> None:
         self.bus.shutdown()

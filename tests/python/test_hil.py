@@ -48,23 +48,16 @@ def sil_telemetry(s: sc.Scenario, every: int) -> dict[int, np.void]:
     return {int(t["time_boot_ms"]): t for t in tel}
 
 
-def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
-    s = paper(600.0)
-    r = run_hil(s, HilOptions(can_log=False, keep_telemetry=True))
-    assert r.lost == 0
-    assert r.firmware["imu_received"] == s.n_steps
-    assert r.firmware["imu_missing"] == 0 and r.firmware["imu_duplicate"] == 0 and r.firmware["imu_out_of_order"] == 0
-    assert r.firmware["steps"] == s.n_steps
-    assert r.firmware["exit_code"] == 0
-    assert r.host["last_ack"] == s.n_steps  # cumulative acks: every sample consumed
-    assert 0 < r.host["acks"] <= s.n_steps
+def assert_bit_identical_to_sil(r, s: sc.Scenario) -> None:
+    """Every ATTITUDE, ATTITUDE_QUATERNION, GLOBAL_POSITION_INT and
+    LOCAL_POSITION_NED field of a HIL run (kept telemetry) equals the SIL run's."""
     sil = sil_telemetry(s, every=10)  # 10 Hz telemetry at 100 Hz
     att = r.stream.of_type("ATTITUDE")
     pos = r.stream.of_type("GLOBAL_POSITION_INT")
     quat = r.stream.of_type("ATTITUDE_QUATERNION")
     local = r.stream.of_type("LOCAL_POSITION_NED")
     assert r.telemetry_lost == 0  # not one MAVLink message lost (sequence numbers)
-    assert len(att) == len(pos) == len(quat) == len(local) == 6000
+    assert len(att) == len(pos) == len(quat) == len(local) == s.n_steps // 10
     for m in att:
         t = sil[m.time_boot_ms]
         assert (np.float32(m.roll), np.float32(m.pitch), np.float32(m.yaw)) == (t["roll_rad"], t["pitch_rad"], t["yaw_rad"])
@@ -79,6 +72,19 @@ def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
     for m in local:
         t = sil[m.time_boot_ms]
         assert (np.float32(m.x), np.float32(m.y), np.float32(m.vx), np.float32(m.vy)) == (t["x_m"], t["y_m"], t["vx_m_s"], t["vy_m_s"])
+
+
+def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
+    s = paper(600.0)
+    r = run_hil(s, HilOptions(can_log=False, keep_telemetry=True))
+    assert r.lost == 0
+    assert r.firmware["imu_received"] == s.n_steps
+    assert r.firmware["imu_missing"] == 0 and r.firmware["imu_duplicate"] == 0 and r.firmware["imu_out_of_order"] == 0
+    assert r.firmware["steps"] == s.n_steps
+    assert r.firmware["exit_code"] == 0
+    assert r.host["last_ack"] == s.n_steps  # cumulative acks: every sample consumed
+    assert 0 < r.host["acks"] <= s.n_steps
+    assert_bit_identical_to_sil(r, s)
     # the other telemetry is there too
     for kind in ("HEARTBEAT", "SYS_STATUS", "HIGHRES_IMU", "NAMED_VALUE_FLOAT", "STATUSTEXT"):
         assert r.stream.of_type(kind), kind

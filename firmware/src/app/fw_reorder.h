@@ -24,7 +24,7 @@
 #include <stdint.h>
 
 /** Slots in the array; link.reorder_depth may use up to this many. */
-#define FW_REORDER_CAPACITY 128u
+#define FW_REORDER_CAPACITY 256u
 
 typedef struct {
     int32_t gyro_counts[3];

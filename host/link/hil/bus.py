@@ -105,13 +105,17 @@ class Sender:
         self.batch = []
 
     def _send_with_retry(self, msg: can.Message) -> None:
-        # vcan drops when queues are full, and SocketCAN send raises at once on
-        # ENOBUFS: back off and retry instead of losing the frame.
-        for attempt in range(2000):
-            try:
-                self.bus.send(msg, timeout=0.1)
-                return
-            except can.CanOperationError:
-                time.sleep(0.0005 * min(attempt + 1, 20))
-        raise HilError("CAN transmit kept failing (queue full for seconds)")
+        send_with_retry(self.bus, msg)
+
+
+def send_with_retry(bus: can.BusABC, msg: can.Message, attempts: int = 2000) -> None:
+    """bus.send, retried: vcan drops when queues are full, and SocketCAN send
+    raises at once on ENOBUFS: back off and retry instead of losing the frame."""
+    for attempt in range(attempts):
+        try:
+            bus.send(msg, timeout=0.1)
+            return
+        except can.CanOperationError:
+            time.sleep(0.0005 * min(attempt + 1, 20))
+    raise HilError("CAN transmit kept failing (queue full for seconds)")
 

@@ -12,9 +12,15 @@ def _fmt(x: float) -> str:
     return repr(float(x))
 
 
-def firmware_config_text(scenario: sc.Scenario, initial_encoder_rad: float, imu_timeout_s: float) -> str:
+REORDER_CAPACITY = 256  # FW_REORDER_CAPACITY (firmware/src/app/fw_reorder.h; checked by tests/python/test_can_proxy.py)
+
+
+def firmware_config_text(scenario: sc.Scenario, initial_encoder_rad: float, imu_timeout_s: float,
+                         window: int = 128) -> str:
     """The firmware's key = value configuration for a scenario (fw_config.h):
-    the same nav_config() the SIL run uses, every double exact (repr)."""
+    the same nav_config() the SIL run uses, every double exact (repr).  The
+    reorder buffer holds the whole lock-step window (up to its capacity):
+    then no reordering within the window can make a sample look missing."""
     cfg = nav_config(scenario, initial_encoder_rad)
     lines = [f"# rins-fw configuration for scenario '{scenario.name}' (written by rins hil)"]
     lines.append(f"step_s = {_fmt(cfg.step_s)}")
@@ -39,4 +45,5 @@ def firmware_config_text(scenario: sc.Scenario, initial_encoder_rad: float, imu_
     lines.append("rotation.positions_rad = " + ", ".join(_fmt(x) for x in t.positions_rad))
     lines.append(f"rotation.dwell_s = {_fmt(t.dwell_s)}")
     lines.append(f"link.imu_timeout_s = {_fmt(imu_timeout_s)}")
+    lines.append(f"link.reorder_depth = {min(window, REORDER_CAPACITY)}")
     return "\n".join(lines) + "\n"

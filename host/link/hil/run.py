@@ -164,11 +164,11 @@ class HilRun:
         self._closed = False
 
     @staticmethod
-    def config_text_for(scenario: sc.Scenario, imu_timeout_s: float = 0.3) -> str:
+    def config_text_for(scenario: sc.Scenario, imu_timeout_s: float = 0.3, window: int = 128) -> str:
         """The firmware configuration a run of the scenario drives (what an
         attached device must be started with)."""
         sim = Simulation(scenario, chunk_steps=128)
-        return firmware_config_text(scenario, sim.initial_encoder_rad, imu_timeout_s)
+        return firmware_config_text(scenario, sim.initial_encoder_rad, imu_timeout_s, window)
 
     # ------------------------------------------------------------ the run
 
@@ -199,7 +199,7 @@ class HilRun:
         if o.out is not None:
             o.out.mkdir(parents=True, exist_ok=True)
         self.recorder = TelemetryRecorder(self.s, o.out, keep_messages=o.keep_telemetry, sinks=o.telemetry_sinks)
-        config_text = firmware_config_text(self.s, self.sim.initial_encoder_rad, o.imu_timeout_s)
+        config_text = firmware_config_text(self.s, self.sim.initial_encoder_rad, o.imu_timeout_s, o.window)
         if o.out is not None and not isinstance(self.device, FirmwareProcess):
             (o.out / "rins-fw.conf").write_text(config_text)  # what the attached device should be running
         self.device.open(config_text, self.monitor.port)
