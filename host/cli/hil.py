@@ -23,6 +23,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="drive a device under test the host does not start: udp:HOST:PORT[:LOCALPORT] (the device "
                         "at HOST:PORT sends to LOCALPORT, default PORT+1) or socketcan:IFNAME; start it with the "
                         "configuration of --write-config (docs/hil.md)")
+    p.add_argument("--hello-timeout", type=number(0.1, 3600.0, "a time in [0.1, 3600] s"), default=None,
+                   help="seconds to wait for the device's hello (default 10; 60 with --attach)")
     p.add_argument("--write-config", type=Path, metavar="FILE",
                    help="write the firmware configuration for the scenario to FILE and exit (for --attach)")
     p.add_argument("--window", type=number(1, 1000, "an integer in [1, 1000]", integer=True), default=None,
@@ -65,7 +67,8 @@ def _options(args: argparse.Namespace, samples: int):
         raise CliError(str(exc)) from None
     return HilOptions(can=args.can, window=args.window, speed=args.speed, mavlink=args.mavlink,
                       injections=injections, out=args.out, can_log="off" if args.no_can_log else args.can_log,
-                      device=device, hello_timeout_s=60.0 if device is not None else 10.0)
+                      device=device,
+                      hello_timeout_s=args.hello_timeout or (60.0 if device is not None else 10.0))
 
 
 def run(args: argparse.Namespace) -> int:

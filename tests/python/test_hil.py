@@ -100,7 +100,7 @@ def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
         ("drop-imu:3@500", "imu_missing", 3, 0x0001, "samples missing: held"),
         ("duplicate-imu@800", "imu_duplicate", 1, 0x0002, "repeated"),
 
-        ("late-imu:0.8@600", "imu_timeouts", 1, 0x0008, "late"),
+        ("late-imu:2.5@600", "imu_timeouts", 1, 0x0008, "late"),
         ("stale-encoder:5@700", "encoder_stale", 3, 0x0010, "stale"),
         ("jump-encoder@900", "encoder_jump", 1, 0x0020, "jumped"),
         ("unknown-frame@400", "unknown_frames", 1, 0x0040, "unknown CAN frame"),

@@ -672,7 +672,10 @@ void fw_app_flush_ack(fw_app_t *app, fw_outbox_t *out)
 
 uint32_t fw_app_poll(fw_app_t *app, double now_s, fw_outbox_t *out)
 {
-    if (app->started && !app->ended && !app->timeout_active &&
+    /* Late samples: none for link.imu_timeout_s while none waits in the
+     * reorder buffer (frames waiting for a missing one are the reorder
+     * timeout's: that sample is missing, not late). */
+    if (app->started && !app->ended && !app->timeout_active && app->reorder.occupied == 0u &&
         now_s - app->last_imu_wall_s > app->config.link.imu_timeout_s) {
         app->timeout_active = 1;
         ++app->counters.imu_timeouts;

@@ -50,7 +50,10 @@
  *                   re-acknowledged;
  *   IMU out of order a sample arriving after it was declared missing and
  *                   filled (or too old to tell): dropped;
- *   IMU timeout     no sample for link.imu_timeout_s of wall time (late);
+ *   IMU timeout     no sample for link.imu_timeout_s of wall time while none
+ *                   waits in the reorder buffer (late; frames waiting for a
+ *                   missing one make it missing instead, after
+ *                   link.reorder_timeout_s);
  *   encoder stale   no TT_ENCODER for the sample (declared like a gap, the
  *                   reading matched by seq, never by arrival order): the core
  *                   extrapolates;

@@ -5,12 +5,19 @@ telemetry against the truth, MAVLink counts and STATUSTEXT lines.
 A 24 h run produces millions of MAVLink messages; none is kept longer than
 it takes to write it (unless `keep_messages`, for the tests' bit-for-bit
 comparisons), so the host's memory does not grow with the run's length.
-Other consumers of the raw telemetry (a tlog writer) plug in as `sinks`:
-objects with write(timestamp_s, datagram) and close()."""
+Decoding them with pymavlink costs more host time than the lock-step loop
+itself, so a run that does not keep them decodes in a process of its own
+(RecorderProcess), beside the loop, on another core.  Other consumers of
+the raw telemetry (a tlog writer) plug in as `sinks`: objects with
+write(timestamp_s, datagram) and close(), called in the run's process."""
 
 from __future__ import annotations
 
 import math
+import pickle
+import signal
+import subprocess
+import sys
 from collections import OrderedDict
 from pathlib import Path
 from typing import Protocol
@@ -209,3 +216,83 @@ def nav_errors_from_telemetry(s: sc.Scenario, stream) -> dict:
     errors.add_positions(stream.of_type("GLOBAL_POSITION_INT"))
     errors.add_attitudes(stream.of_type("ATTITUDE"))
     return errors.summary()
+
+
+def _recorder_main() -> None:
+    """The recorder process (python -m rins.link.hil.outputs): on stdin a
+    pickled (scenario, out_dir), then pickled batches of datagrams, then
+    ("close", truth_until_s); on stdout a pickled summary."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C is the run's to handle: it closes us
+    source, sink = sys.stdin.buffer, sys.stdout.buffer
+    scenario, out_dir = pickle.load(source)
+    recorder = TelemetryRecorder(scenario, out_dir)
+    truth_until = None
+    while True:
+        try:
+            item = pickle.load(source)
+        except EOFError:  # the run went away: write what came
+            break
+        if isinstance(item, tuple) and item and item[0] == "close":
+            truth_until = item[1]
+            break
+        recorder.feed(item)
+    stream = recorder.close(truth_until)
+    pickle.dump({"messages": recorder.messages, "texts": recorder.texts, "lost": stream.lost,
+                 "bad_data": stream.bad_data, "errors": recorder.errors.summary(), "files": recorder.files}, sink)
+    sink.flush()
+
+
+class _Errors:
+    def __init__(self, summary: dict):
+        self._summary = summary
+
+    def summary(self) -> dict:
+        return self._summary
+
+
+class RecorderProcess:
+    """TelemetryRecorder in a process of its own (same interface: feed,
+    close, messages, texts, errors, files); the sinks stay here."""
+
+    def __init__(self, s: sc.Scenario, out_dir: Path | None, sinks: list[TelemetrySink] | None = None):
+        self.process = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,
+                                        stdout=subprocess.PIPE)
+        pickle.dump((s, out_dir), self.process.stdin)
+        self.sinks = list(sinks or [])
+        self.messages = 0
+        self.texts: list[str] = []
+        self.errors = _Errors({})
+        self.files: dict[str, str] = {}
+        if out_dir is not None:
+            self.files = {"telemetry_csv": str(out_dir / "telemetry.csv"), "truth_csv": str(out_dir / "truth.csv")}
+        self._closed = False
+
+    def feed(self, datagrams: list[tuple[float, bytes, tuple]]) -> None:
+        if not datagrams or self._closed:
+            return
+        for timestamp, data, _ in datagrams:
+            for sink in self.sinks:
+                sink.write(timestamp, data)
+        pickle.dump([(t, d, ()) for t, d, _ in datagrams], self.process.stdin)
+        self.process.stdin.flush()
+
+    def close(self, truth_until_s: float | None = None) -> ParsedStream:
+        stream = ParsedStream()
+        if self._closed:
+            return stream
+        self._closed = True
+        pickle.dump(("close", truth_until_s), self.process.stdin)
+        self.process.stdin.close()
+        summary = pickle.load(self.process.stdout)
+        self.process.wait(timeout=60)
+        self.messages, self.texts = summary["messages"], summary["texts"]
+        self.errors = _Errors(summary["errors"])
+        self.files = summary["files"]
+        stream.lost, stream.bad_data = summary["lost"], summary["bad_data"]
+        for sink in self.sinks:
+            sink.close()
+        return stream
+
+
+if __name__ == "__main__":
+    _recorder_main()

@@ -41,7 +41,7 @@ from .device import AttachedDevice, FirmwareProcess
 from .errors import HilError, HilInterrupted
 from .frames import ACK_REQUEST, ID, RUN_END, RUN_START, block_frames, jumped_encoder_frame
 from .injections import Injection, InjectionPlan, check_injections, spec_of
-from .outputs import TelemetryRecorder, TelemetrySink
+from .outputs import RecorderProcess, TelemetryRecorder, TelemetrySink
 from .schedule import CommandSchedule
 
 REPO = Path(__file__).resolve().parents[3]
@@ -63,7 +63,7 @@ class HilOptions:
     injections: list[Injection] = field(default_factory=list)
     out: Path | None = None
     can_log: str | bool = "auto"  # auto (plain up to an hour, off beyond), plain (can.log), gz (can.log.gz), off
-    imu_timeout_s: float = 0.3
+    imu_timeout_s: float = 1.0  # the firmware's: a loaded machine stalls a process for tenths of a second
     firmware: Path = FIRMWARE
     progress: object = None  # callable(n_steps)
     ack_timeout_s: float = 10.0  # no acknowledgement progress for this long: the run fails
@@ -164,7 +164,7 @@ class HilRun:
         self._closed = False
 
     @staticmethod
-    def config_text_for(scenario: sc.Scenario, imu_timeout_s: float = 0.3, window: int = 128) -> str:
+    def config_text_for(scenario: sc.Scenario, imu_timeout_s: float = 1.0, window: int = 128) -> str:
         """The firmware configuration a run of the scenario drives (what an
         attached device must be started with)."""
         sim = Simulation(scenario, chunk_steps=128)
@@ -198,7 +198,8 @@ class HilRun:
         self.monitor = MavlinkMonitor(o.mavlink)
         if o.out is not None:
             o.out.mkdir(parents=True, exist_ok=True)
-        self.recorder = TelemetryRecorder(self.s, o.out, keep_messages=o.keep_telemetry, sinks=o.telemetry_sinks)
+        self.recorder = (TelemetryRecorder(self.s, o.out, keep_messages=True, sinks=o.telemetry_sinks)
+                         if o.keep_telemetry else RecorderProcess(self.s, o.out, sinks=o.telemetry_sinks))
         config_text = firmware_config_text(self.s, self.sim.initial_encoder_rad, o.imu_timeout_s, o.window)
         if o.out is not None and not isinstance(self.device, FirmwareProcess):
             (o.out / "rins-fw.conf").write_text(config_text)  # what the attached device should be running

@@ -1,0 +1,150 @@
+"""HIL runs as a user drives them (issue 8): `rins hil --attach` to a
+firmware started by hand, Ctrl-C, and a long run's memory."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import can
+import pytest
+
+from rins.link.hil.bus import free_udp_port
+
+REPO = Path(__file__).resolve().parents[2]
+FW = REPO / "build" / "rins-fw"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def firmware_built():
+    subprocess.run(["make", "-s", "-C", str(REPO), "build/rins-fw"], check=True, capture_output=True)
+
+
+def rins(*args, **kwargs) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "rins", *args], capture_output=True, text=True, cwd=REPO,
+                          timeout=kwargs.pop("timeout", 300), **kwargs)
+
+
+def test_attach_drives_a_firmware_started_by_hand(tmp_path):
+    """docs/hil.md's recipe: write the configuration, start rins-fw by hand,
+    then rins hil --attach; the firmware keeps running after the run."""
+    scenario = REPO / "scenarios" / "paper" / "scheme3.toml"
+    conf = tmp_path / "fw.conf"
+    proc = rins("hil", str(scenario), "--duration", "2 min", "--write-config", str(conf))
+    assert proc.returncode == 0, proc.stderr
+    assert "link.reorder_depth = 128" in conf.read_text()
+    fw_port, mavlink_port = free_udp_port(), free_udp_port()
+    firmware = subprocess.Popen([str(FW), "--config", str(conf), "--can", f"udp:127.0.0.1:{fw_port}:{fw_port + 1}",
+                                 "--mavlink", f"udp:127.0.0.1:{mavlink_port}"], stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(0.5)  # the hello is repeated anyway: the host may come later
+        out = tmp_path / "hil"
+        proc = rins("hil", str(scenario), "--duration", "2 min", "--attach", f"udp:127.0.0.1:{fw_port}",
+                    "--mavlink", f"udpin:127.0.0.1:{mavlink_port}", "--out", str(out), "--no-progress")
+        assert proc.returncode == 0, proc.stderr + proc.stdout
+        assert firmware.poll() is None  # not ours to stop
+    finally:
+        firmware.send_signal(signal.SIGTERM)
+        _, err = firmware.communicate(timeout=10)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["lost"] == 0 and summary["samples"] == 12000
+    assert summary["firmware"]["steps"] == 12000 and summary["firmware"]["imu_received"] == 12000
+    assert "attached device on udp:127.0.0.1" in summary["transport"]
+    assert summary["telemetry_messages"] > 0 and summary["nav_errors"]["dPn_max_m"] < 50
+    assert "12000 steps" in err  # the firmware's own account at its stop
+    # the configuration the attached device should run is kept with the outputs
+    assert (out / "rins-fw.conf").read_text() == conf.read_text()
+
+
+def test_attach_without_a_device_says_so(tmp_path):
+    port = free_udp_port()
+    proc = rins("hil", str(REPO / "scenarios" / "paper" / "scheme3.toml"), "--duration", "1 min", "--attach",
+                f"udp:127.0.0.1:{port}", "--mavlink", "udpin:127.0.0.1:0", "--out", str(tmp_path), "--no-progress",
+                "--hello-timeout", "2", timeout=120)
+    assert proc.returncode == 3
+    assert proc.stderr.count("\n") == 1 and "did not announce itself" in proc.stderr and "Traceback" not in proc.stderr
+    proc = rins("hil", str(REPO / "scenarios" / "paper" / "scheme3.toml"), "--attach", "tcp:1")
+    assert proc.returncode == 2 and "--attach" in proc.stderr
+
+
+def test_ctrl_c_stops_the_firmware_and_keeps_what_the_run_has(tmp_path):
+    out = tmp_path / "hil"
+    proc = subprocess.Popen([sys.executable, "-m", "rins", "hil", str(REPO / "scenarios" / "paper" / "scheme3.toml"),
+                             "--duration", "2 h", "--speed", "20", "--out", str(out), "--no-progress", "--can-log", "gz",
+                             "--mavlink", "udpin:127.0.0.1:0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
+    deadline = time.monotonic() + 60
+    telemetry = out / "telemetry.csv"
+    while time.monotonic() < deadline and (not telemetry.exists() or telemetry.stat().st_size < 2000):
+        time.sleep(0.2)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "interrupted at sample" in lines[0] and "stopped" in lines[0], stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] is True
+    sent = summary["samples_sent"]
+    assert 0 < sent < summary["samples"]
+    pid = summary["firmware"]["pid"]
+    assert not Path(f"/proc/{pid}").exists() or "rins-fw" not in Path(f"/proc/{pid}/cmdline").read_text()
+    assert summary["firmware"]["exit_code"] == 0  # stopped cleanly (SIGTERM: last status, flushed)
+    # partial outputs, consistent with what was sent
+    rows = telemetry.read_text().splitlines()
+    assert rows[0].startswith("time_s,") and len(rows) > 10
+    assert float(rows[-1].split(",")[0]) <= sent * 0.01 + 1e-9
+    truth = (out / "truth.csv").read_text().splitlines()
+    assert 1 < len(truth) <= int(sent * 0.01) + 2
+    assert len(list(can.LogReader(str(out / "can.log.gz")))) > 1000  # the candump log, compressed, readable
+    assert (out / "rins-fw.conf").exists()
+    assert "samples over" in stdout  # the summary printed
+
+
+def test_a_six_hour_run_keeps_its_memory_flat(tmp_path):
+    """The host process's peak RSS over a 6 h run at --speed 0, and its growth
+    per hour (RSS at 1 h and at the end), outputs streamed to disk."""
+    script = tmp_path / "long_run.py"
+    script.write_text(f'''
+import json, resource, sys
+from dataclasses import replace
+from pathlib import Path
+from rins.link.hil import HilOptions, run_hil
+from rins.sim import scenario as sc
+
+def rss_mb():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+
+s = replace(sc.load(Path({str(REPO)!r}) / "scenarios" / "paper" / "scheme3.toml"), duration_s=6 * 3600.0)
+marks = {{}}
+done = [0]
+def progress(n):
+    done[0] += n
+    if done[0] % 360000 == 0:
+        marks[done[0] // 360000] = rss_mb()
+r = run_hil(s, HilOptions(out=Path({str(tmp_path / "out")!r}), progress=progress))
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(json.dumps({{"lost": r.lost, "peak_mb": peak, "marks": marks, "rtf": r.realtime_factor,
+                  "can_log": r.can_log, "messages": r.telemetry_messages, "steps": r.firmware["steps"]}}))
+''')
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=1200, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    v = json.loads(proc.stdout.strip().splitlines()[-1])
+    marks = {int(k): m for k, m in v["marks"].items()}
+    growth = (marks[6] - marks[1]) / 5
+    print(f"6 h HIL: peak RSS {v['peak_mb']:.0f} MB; RSS at 1 h {marks[1]:.0f} MB, at 6 h {marks[6]:.0f} MB: "
+          f"{growth:+.1f} MB/h; {v['rtf']:.0f}x real time; candump log {v['can_log']}")
+    assert v["lost"] == 0 and v["steps"] == 6 * 360000
+    assert v["can_log"] == "off"  # auto: none past an hour
+    assert v["peak_mb"] < 300
+    assert v["messages"] > 6 * 3600 * 40  # the telemetry came through (10 Hz x 4 messages and more)
+    lines = sum(1 for _ in open(tmp_path / "out" / "telemetry.csv"))
+    assert lines == 6 * 3600 * 10 + 1  # every GLOBAL_POSITION_INT written, streamed
