@@ -9,14 +9,15 @@
 #   venv   python3 with the venv module (the Python venv is made by make)
 #   test   cmocka (C unit tests), the Cortex-M cross compiler (make mcu), and
 #          what the SocketCAN test needs to boot a VM with vcan: qemu, a
-#          Debian kernel, busybox-static, iproute2, kmod
+#          Debian kernel, busybox-static, iproute2, kmod; can-utils (candump,
+#          cangen on vcan0 in that test)
 set -euo pipefail
 
 packages_for() {
     case "$1" in
         build) echo "gcc make libc6-dev" ;;
         venv) echo "python3 python3-venv" ;;
-        test) echo "libcmocka-dev gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-x86 linux-image-amd64 busybox-static iproute2 kmod" ;;
+        test) echo "libcmocka-dev gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-x86 linux-image-amd64 busybox-static iproute2 kmod can-utils" ;;
         *) echo "ensure-deps: unknown group '$1' (allowed: build, venv, test)" >&2; exit 2 ;;
     esac
 }

@@ -1,7 +1,12 @@
-"""HIL over SocketCAN on a real vcan0 (issue 5): natively where vcan0 exists,
-otherwise inside a VM — virtme-ng booting Debian's kernel (which has the vcan
-module) over this machine's own filesystem.  If the VM cannot start, the test
-fails with the reason; it is never skipped."""
+"""HIL over SocketCAN on a real vcan0 (issues 5 and 8): natively where vcan0
+exists, otherwise inside a VM — virtme-ng booting Debian's kernel (which has
+the vcan module) over this machine's own filesystem.  Two parts: host and
+firmware both on vcan0, and the firmware on vcan0 with the host on UDP
+behind the CAN proxy as a cannelloni-like bridge.  can-utils watch and
+disturb the bus: candump's count of the run's frames must be the run's,
+cangen's foreign frames must be counted by the firmware and the host, and
+survived.  If the VM cannot start, the test fails with the reason; it is
+never skipped."""
 
 from __future__ import annotations
 
@@ -18,6 +23,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "tests" / "vm" / "vcan_hil.py"
 MINUTES = "10"
+FOREIGN = 500  # cangen frames per part
 
 
 def _native_vcan0() -> bool:
@@ -36,7 +42,8 @@ def test_ten_minutes_over_socketcan_vcan0_lose_nothing_and_equal_sil(tmp_path):
     out = tmp_path / "vm"
     out.mkdir()
     if _native_vcan0():
-        subprocess.run([sys.executable, str(SCRIPT), str(out), "--minutes", MINUTES], check=True, timeout=900)
+        subprocess.run([sys.executable, str(SCRIPT), str(out), "--minutes", MINUTES, "--foreign", str(FOREIGN)],
+                       check=True, timeout=1500)
         where = "native vcan0"
     else:
         vng = shutil.which("vng") or str(Path(sys.executable).parent / "vng")
@@ -44,7 +51,7 @@ def test_ten_minutes_over_socketcan_vcan0_lose_nothing_and_equal_sil(tmp_path):
             pytest.fail("virtme-ng (vng) is not installed in the venv")
         env = dict(os.environ)
         env["PATH"] = f"{Path(sys.executable).parent}:{env.get('PATH', '')}"
-        inner = f"{sys.executable} {SCRIPT} {out} --minutes {MINUTES}"
+        inner = f"{sys.executable} {SCRIPT} {out} --minutes {MINUTES} --foreign {FOREIGN}"
         cmd = [vng, "--disable-kvm", "--memory", "2G", "--cpus", "2", "--rwdir", str(out), "--run", _kernel(), "--", inner]
         proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=1500, cwd=REPO)
         where = "VM (virtme-ng, software emulation)"
@@ -52,9 +59,21 @@ def test_ten_minutes_over_socketcan_vcan0_lose_nothing_and_equal_sil(tmp_path):
             pytest.fail(f"the VM did not produce a verdict (exit {proc.returncode}):\n"
                         f"stdout: {proc.stdout[-3000:]}\nstderr: {proc.stderr[-3000:]}")
     verdict = json.loads((out / "vcan_result.json").read_text())
-    print(f"SocketCAN HIL in {where}: {json.dumps({k: verdict.get(k) for k in ('samples', 'lost', 'compared', 'mismatches', 'realtime_factor', 'wall_s')})}")
     assert "error" not in verdict, verdict.get("traceback", verdict.get("error"))
-    assert verdict["lost"] == 0
-    assert verdict["firmware"]["imu_missing"] == 0 and verdict["firmware"]["imu_duplicate"] == 0
-    assert verdict["compared"] > 0 and verdict["mismatches"] == 0
-    assert verdict["ok"]
+    assert set(verdict["parts"]) == {"native", "bridge"}
+    for name, part in verdict["parts"].items():
+        fw, host, bus = part["firmware"], part["host"], part["bus"]
+        print(f"SocketCAN HIL in {where}, {name}: "
+              f"{json.dumps({k: part.get(k) for k in ('samples', 'lost', 'compared', 'mismatches', 'realtime_factor', 'wall_s')})}; "
+              f"candump {bus['candump']}; firmware unknown {fw['unknown_frames']}, host unknown {host['unknown_frames']}, "
+              f"asked for acks {host['ack_requests']}")
+        assert part["lost"] == 0
+        assert fw["imu_missing"] == 0 and fw["imu_duplicate"] == 0 and fw["steps"] == part["samples"]
+        assert part["compared"] > 0 and part["mismatches"] == 0
+        # can-utils: candump saw every sample's two frames, and cangen's
+        assert bus["cangen_exit"] == 0
+        assert bus["candump"].get("100") == part["samples"] and bus["candump"].get("110") == part["samples"]
+        assert bus["candump"].get("extended") == FOREIGN
+        # the foreign frames are counted where they arrive, and survived
+        assert fw["unknown_frames"] == FOREIGN and host["unknown_frames"] == FOREIGN
+        assert part["ok"]

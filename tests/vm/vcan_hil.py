@@ -1,15 +1,29 @@
-"""Runs inside a VM (or on a machine with vcan): the 10-minute HIL run over
-SocketCAN on vcan0, compared bit for bit with the SIL run, verdict as JSON.
+"""Runs inside a VM (or on a machine with vcan): HIL over SocketCAN on vcan0,
+compared bit for bit with the SIL run, verdicts as JSON.
 
-    python tests/vm/vcan_hil.py OUTDIR [--minutes M]
+    python tests/vm/vcan_hil.py OUTDIR [--minutes M] [--parts native,bridge] [--foreign N]
 
-Sets vcan0 up (modprobe vcan; ip link add ...; mtu 72 for CAN FD) when it
-is not there.  Exit code 0 when the verdict is written, whatever it says;
-the test on the host reads the verdict."""
+Parts:
+  native  host and firmware both on vcan0 (python-can socketcan Bus, rins-fw
+          --can socketcan:vcan0)
+  bridge  the firmware on vcan0, the host on UDP, the CAN proxy
+          (rins.link.can_proxy, cannelloni's batching with -t 2000 us) a
+          bridge between them, as a cannelloni would be
+During each part can-utils watch and disturb the bus: candump logs vcan0
+(its count of IMU_SAMPLE and TT_ENCODER frames must be the run's), cangen
+puts N frames of foreign traffic (random extended identifiers) on it, which
+the firmware and the host must count and survive.
+
+Sets vcan0 up (modprobe vcan; ip link add ...; mtu 72 for CAN FD) when it is
+not there.  Exit code 0 when the verdict is written, whatever it says; the
+test on the host reads vcan_result.json.
+"""
 
 from __future__ import annotations
 
 import json
+import re
+import signal
 import subprocess
 import sys
 import time
@@ -19,6 +33,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "python"))
+FW = REPO / "build" / "rins-fw"
+CANDUMP_ID = re.compile(r"^\(\S+\) vcan0 ([0-9A-F]+)#")
 
 
 def ensure_vcan0() -> str:
@@ -33,36 +49,137 @@ def ensure_vcan0() -> str:
     return "vcan0 created"
 
 
+class BusWatch:
+    """candump -L on vcan0 for the whole part; cangen's foreign frames at the start."""
+
+    def __init__(self, log: Path, foreign: int):
+        self.log = log
+        self.foreign = foreign
+        self.candump = subprocess.Popen(["candump", "-L", "vcan0"], stdout=open(log, "w"), stderr=subprocess.PIPE)
+        time.sleep(0.3)
+        self.cangen = None
+
+    def disturb(self) -> None:
+        # -e extended (29-bit) identifiers, random; -g 2 ms apart; -n frames
+        self.cangen = subprocess.Popen(["cangen", "vcan0", "-e", "-g", "2", "-n", str(self.foreign)],
+                                       stderr=subprocess.PIPE)
+
+    def finish(self) -> dict:
+        if self.cangen is not None:
+            self.cangen.wait(timeout=600)
+        time.sleep(0.3)
+        self.candump.send_signal(signal.SIGINT)
+        self.candump.wait(timeout=10)
+        counts: dict[str, int] = {}
+        with open(self.log) as f:
+            for line in f:
+                m = CANDUMP_ID.match(line)
+                if m:
+                    ident = m.group(1)
+                    key = "extended" if len(ident) == 8 else ident
+                    counts[key] = counts.get(key, 0) + 1
+        return {"cangen_frames": self.foreign, "cangen_exit": self.cangen.returncode if self.cangen else None,
+                "candump": counts}
+
+
+def compare(r, sil) -> tuple[int, int]:
+    import numpy as np
+
+    mismatches = compared = 0
+    for m in r.stream.of_type("GLOBAL_POSITION_INT"):
+        t = sil[m.time_boot_ms]
+        compared += 1
+        mismatches += (m.lat, m.lon, m.vx, m.vy) != (t["lat_e7"], t["lon_e7"], t["vx_cm_s"], t["vy_cm_s"])
+    for m in r.stream.of_type("ATTITUDE"):
+        t = sil[m.time_boot_ms]
+        compared += 1
+        mismatches += (np.float32(m.roll), np.float32(m.pitch), np.float32(m.yaw)) != (t["roll_rad"], t["pitch_rad"], t["yaw_rad"])
+    return compared, int(mismatches)
+
+
+def part_native(s, sil, out: Path, foreign: int) -> dict:
+    from rins.link.hil import HilOptions, run_hil
+
+    watch = BusWatch(Path("/tmp/candump-native.log"), foreign)
+    progress_calls = [0]
+
+    def progress(n):
+        progress_calls[0] += 1
+        if progress_calls[0] == 2:
+            watch.disturb()  # foreign traffic while the run goes
+
+    r = run_hil(s, HilOptions(can="socketcan:vcan0", can_log=False, keep_telemetry=True, progress=progress))
+    bus = watch.finish()
+    compared, mismatches = compare(r, sil)
+    return dict(samples=s.n_steps, wall_s=r.wall_s, realtime_factor=r.realtime_factor, lost=r.lost,
+                firmware={k: v for k, v in r.firmware.items() if k != "stderr"}, host=r.host, bus=bus,
+                compared=compared, mismatches=mismatches)
+
+
+def part_bridge(s, sil, out: Path, foreign: int) -> dict:
+    from rins.link.hil import AttachedDevice, HilOptions, run_hil
+    from rins.link.hil.bus import free_udp_port
+    from rins.link.hil.run import HilRun
+
+    window = 32  # the firmware reads vcan0, whose socket queues are short
+    conf = Path("/tmp/rins-fw-bridge.conf")
+    conf.write_text(HilRun.config_text_for(s, window=window))
+    host_port, listen_port, mavlink_port = free_udp_port(), free_udp_port(), free_udp_port()
+    watch = BusWatch(Path("/tmp/candump-bridge.log"), foreign)
+    fw = subprocess.Popen([str(FW), "--config", str(conf), "--can", "socketcan:vcan0",
+                           "--mavlink", f"udp:127.0.0.1:{mavlink_port}"], stderr=subprocess.PIPE, text=True)
+    proxy = subprocess.Popen([sys.executable, "-m", "rins.link.can_proxy", "--mode", "cannelloni", "--timeout-us", "2000",
+                              "--host", f"127.0.0.1:{host_port}", "--listen", f"127.0.0.1:{listen_port}",
+                              "--device", "socketcan:vcan0"], stderr=subprocess.PIPE, text=True)
+    progress_calls = [0]
+
+    def progress(n):
+        progress_calls[0] += 1
+        if progress_calls[0] == 2:
+            watch.disturb()
+
+    try:
+        r = run_hil(s, HilOptions(device=AttachedDevice(f"udp:127.0.0.1:{listen_port}:{host_port}"), window=window,
+                                  mavlink=f"udpin:127.0.0.1:{mavlink_port}", can_log=False, keep_telemetry=True,
+                                  progress=progress, hello_timeout_s=60.0))
+    finally:
+        bus = watch.finish()
+        fw.send_signal(signal.SIGTERM)
+        fw_err = fw.communicate(timeout=30)[1]
+        proxy.send_signal(signal.SIGINT)
+        proxy_err = proxy.communicate(timeout=30)[1]
+    compared, mismatches = compare(r, sil)
+    return dict(samples=s.n_steps, wall_s=r.wall_s, realtime_factor=r.realtime_factor, lost=r.lost,
+                firmware={k: v for k, v in r.firmware.items() if k != "stderr"}, host=r.host, bus=bus,
+                compared=compared, mismatches=mismatches, firmware_stderr=fw_err[-2000:], proxy=proxy_err[-2000:])
+
+
 def main() -> int:
     out = Path(sys.argv[1])
     minutes = float(sys.argv[sys.argv.index("--minutes") + 1]) if "--minutes" in sys.argv else 10.0
-    verdict: dict = {"ok": False}
+    parts = sys.argv[sys.argv.index("--parts") + 1].split(",") if "--parts" in sys.argv else ["native", "bridge"]
+    foreign = int(sys.argv[sys.argv.index("--foreign") + 1]) if "--foreign" in sys.argv else 500
+    verdict: dict = {"ok": False, "parts": {}}
     try:
         verdict["vcan"] = ensure_vcan0()
-        import numpy as np
-
-        from rins.link.hil import HilOptions, run_hil
         from rins.sim import scenario as sc
         from test_hil import sil_telemetry
 
         s = replace(sc.load(REPO / "scenarios" / "paper" / "scheme3.toml"), duration_s=60.0 * minutes)
-        t0 = time.monotonic()
-        r = run_hil(s, HilOptions(can="socketcan:vcan0", can_log=False, keep_telemetry=True))
-        verdict.update(samples=s.n_steps, wall_s=r.wall_s, realtime_factor=r.realtime_factor, lost=r.lost,
-                       firmware={k: v for k, v in r.firmware.items() if k != "stderr"}, host=r.host)
         sil = sil_telemetry(s, every=10)
-        mismatches = 0
-        compared = 0
-        for m in r.stream.of_type("GLOBAL_POSITION_INT"):
-            t = sil[m.time_boot_ms]
-            compared += 1
-            mismatches += (m.lat, m.lon, m.vx, m.vy) != (t["lat_e7"], t["lon_e7"], t["vx_cm_s"], t["vy_cm_s"])
-        for m in r.stream.of_type("ATTITUDE"):
-            t = sil[m.time_boot_ms]
-            compared += 1
-            mismatches += (np.float32(m.roll), np.float32(m.pitch), np.float32(m.yaw)) != (t["roll_rad"], t["pitch_rad"], t["yaw_rad"])
-        verdict.update(compared=compared, mismatches=int(mismatches), seconds=time.monotonic() - t0)
-        verdict["ok"] = r.lost == 0 and mismatches == 0 and compared > 0 and r.firmware["imu_received"] == s.n_steps
+        for name in parts:
+            t0 = time.monotonic()
+            v = {"native": part_native, "bridge": part_bridge}[name](s, sil, out, foreign)
+            v["seconds"] = time.monotonic() - t0
+            v["ok"] = (v["lost"] == 0 and v["mismatches"] == 0 and v["compared"] > 0
+                       and v["firmware"]["imu_received"] == s.n_steps)
+            verdict["parts"][name] = v
+            (out / "vcan_result.json").write_text(json.dumps(verdict, indent=2, default=str) + "\n")
+        # the first part's figures at the top, as before
+        first = verdict["parts"][parts[0]]
+        verdict.update({k: first[k] for k in ("samples", "wall_s", "realtime_factor", "lost", "firmware", "host",
+                                              "compared", "mismatches")})
+        verdict["ok"] = all(v["ok"] for v in verdict["parts"].values())
     except Exception as exc:  # the verdict carries the reason
         verdict["error"] = f"{type(exc).__name__}: {exc}"
         verdict["traceback"] = traceback.format_exc()
