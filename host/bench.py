@@ -16,6 +16,10 @@
     align_step_over_core_ratio  goal <= 2
     align_10min_sil_s         the SIL pipeline of a self-aligned start-up: 2 min coarse + 10 min fine (paper set)
     hil_udp_realtime_factor   simulated seconds per wall second, HIL over UDP, 100 Hz, 10 simulated minutes
+    hil_udp_proxy_realtime_factor  the same through the CAN proxy in its cannelloni mode (-t 100000 us,
+                              the firmware behind it on UDP, window 1000: cannelloni holds each FW_ACK 100 ms)
+    hil_rss_mb_per_h          the host process's RSS growth per simulated hour over a 3 h HIL run at --speed 0
+                              (RSS at 1 h and at 3 h, outputs streamed to disk); its peak beside it
     hil_vcan_realtime_factor  the same over SocketCAN vcan0 (natively, or in a VM under software emulation)
     calibrate_19pos_s         one calibration end to end: the 19-position plan simulated on the lab table,
                               both triads estimated, the calibration file written (as `rins calibrate`)
@@ -266,6 +270,59 @@ def bench_hil_udp() -> None:
     emit("hil_udp_realtime_factor", r.realtime_factor, f"{r.samples} samples in {r.wall_s:.2f} s, lost {r.lost}; goal >= 500")
 
 
+def bench_hil_proxy() -> None:
+    sys.path.insert(0, str(REPO / "tests" / "python"))
+    from proxy_support import firmware_behind_proxy
+
+    from .link.hil import HilOptions, run_hil
+
+    s = paper_scenario(600.0, all_errors=False)
+    with tempfile.TemporaryDirectory() as tmp, \
+            firmware_behind_proxy(s, "cannelloni", Path(tmp), window=1000) as (device, port, proxy, wire, fw):
+        r = run_hil(s, HilOptions(device=device, mavlink=f"udpin:127.0.0.1:{port}", window=1000, can_log=False))
+    emit("hil_udp_proxy_realtime_factor", r.realtime_factor,
+         f"{r.samples} samples in {r.wall_s:.2f} s, lost {r.lost}, {r.firmware.get('imu_reordered')} re-sequenced, "
+         f"{wire.imu_before_encoder} IMU frames before their encoder on the wire")
+
+
+_RSS_SCRIPT = """
+import json, resource, sys
+from dataclasses import replace
+from pathlib import Path
+from rins.bench import paper_scenario
+from rins.link.hil import HilOptions, run_hil
+
+def rss_mb():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+
+s = paper_scenario(3 * 3600.0, all_errors=False)
+marks, done = {}, [0]
+def progress(n):
+    done[0] += n
+    if done[0] % 360000 == 0:
+        marks[done[0] // 360000] = rss_mb()
+r = run_hil(s, HilOptions(out=Path(sys.argv[1]), progress=progress))
+print(json.dumps({"lost": r.lost, "marks": marks, "rtf": r.realtime_factor,
+                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+
+def bench_hil_rss() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        proc = subprocess.run([sys.executable, "-c", _RSS_SCRIPT, tmp], capture_output=True, text=True, cwd=REPO,
+                              timeout=1800)
+    if proc.returncode != 0:
+        emit("hil_rss_mb_per_h", "n/a", proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "failed")
+        return
+    v = json.loads(proc.stdout.strip().splitlines()[-1])
+    marks = {int(k): m for k, m in v["marks"].items()}
+    emit("hil_rss_mb_per_h", (marks[3] - marks[1]) / 2,
+         f"RSS {marks[1]:.0f} MB at 1 h, {marks[3]:.0f} MB at 3 h, peak {v['peak_mb']:.0f} MB; "
+         f"{v['rtf']:.0f}x real time, lost {v['lost']}; goal: a 24 h run under 300 MB")
+
+
 def bench_hil_vcan() -> None:
     native = subprocess.run(["ip", "link", "show", "vcan0"], capture_output=True).returncode == 0
     with tempfile.TemporaryDirectory() as tmp:
@@ -314,7 +371,8 @@ def bench_calibrate() -> None:
 def main() -> int:
     print(f"# rins benchmarks, {time.strftime('%Y-%m-%d %H:%M:%S')}, {os.cpu_count()} cores", flush=True)
     for name, fn in (("core", bench_core), ("align", bench_align), ("sim", bench_sim), ("sil", bench_sil_and_pyins),
-                     ("hil_udp", bench_hil_udp), ("hil_vcan", bench_hil_vcan), ("calibrate", bench_calibrate)):
+                     ("hil_udp", bench_hil_udp), ("hil_proxy", bench_hil_proxy), ("hil_rss", bench_hil_rss),
+                     ("hil_vcan", bench_hil_vcan), ("calibrate", bench_calibrate)):
         if name in SKIP:
             continue
         fn()

@@ -634,6 +634,16 @@ static void test_configuration_lines(void **state)
     assert_int_equal(fw_config_parse_line(&cfg, line, "f.conf", 5u, error, sizeof error), -1);
     assert_string_equal(error, "f.conf:5: telemetry.imu_hz: expected a rate in [0, 1000] Hz (0 = off)");
     assert_true(cfg.telemetry.imu_hz == 10.0);
+    /* the reorder buffer: depth within the fixed capacity, a positive timeout */
+    assert_int_equal(fw_config_set(&cfg, "link.reorder_depth", "128", error, sizeof error), 0);
+    assert_int_equal(cfg.link.reorder_depth, 128u);
+    assert_int_equal(fw_config_set(&cfg, "link.reorder_depth", "257", error, sizeof error), -1);
+    assert_string_equal(error, "link.reorder_depth: expected an integer in [1, 256]");
+    assert_int_equal(fw_config_set(&cfg, "link.reorder_depth", "0", error, sizeof error), -1);
+    assert_int_equal(fw_config_set(&cfg, "link.reorder_timeout_s", "0", error, sizeof error), -1);
+    assert_string_equal(error, "link.reorder_timeout_s: expected a time in (0, 60] s");
+    assert_int_equal(fw_config_set(&cfg, "link.reorder_timeout_s", "0.25", error, sizeof error), 0);
+    assert_true(cfg.link.reorder_timeout_s == 0.25);
 }
 
 int main(void)

@@ -36,7 +36,7 @@ void fw_config_default(fw_config_t *config)
     config->link.max_gap_steps = 1000u;
     config->link.status_period_s = 1.0;
     config->link.reorder_depth = 64u;
-    config->link.reorder_timeout_s = 0.5;
+    config->link.reorder_timeout_s = 2.0;
     config->system_id = 1u;
     config->component_id = 200u; /* MAV_COMP_ID_IMU */
 }
