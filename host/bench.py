@@ -278,11 +278,12 @@ def bench_hil_proxy() -> None:
 
     s = paper_scenario(600.0, all_errors=False)
     with tempfile.TemporaryDirectory() as tmp, \
-            firmware_behind_proxy(s, "cannelloni", Path(tmp), window=1000) as (device, port, proxy, wire, fw):
+            firmware_behind_proxy(s, "cannelloni", Path(tmp), window=1000) as (device, port, proxy):
         r = run_hil(s, HilOptions(device=device, mavlink=f"udpin:127.0.0.1:{port}", window=1000, can_log=False))
+    wire = proxy.stop()["wire to device"]
     emit("hil_udp_proxy_realtime_factor", r.realtime_factor,
          f"{r.samples} samples in {r.wall_s:.2f} s, lost {r.lost}, {r.firmware.get('imu_reordered')} re-sequenced, "
-         f"{wire.imu_before_encoder} IMU frames before their encoder on the wire")
+         f"{wire['imu_before_encoder']} IMU frames before their encoder on the wire")
 
 
 _RSS_SCRIPT = """

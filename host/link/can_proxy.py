@@ -81,8 +81,10 @@ from __future__ import annotations
 import argparse
 import collections
 import heapq
+import json
 import random
 import selectors
+import signal
 import socket
 import sys
 import threading
@@ -266,6 +268,47 @@ class Direction:
             self.datagrams_out += 1
 
 
+class WireWatch:
+    """In front of an end's send(): counts, in the order the device gets
+    them, IMU samples arriving after a later one and IMU samples arriving
+    before their encoder reading (the rins link's frames, ids from the DBC;
+    seq is the first 32-bit field of both)."""
+
+    def __init__(self, end):
+        from .hil.frames import ID
+
+        self.end = end
+        self.id_imu, self.id_encoder = ID["IMU_SAMPLE"], ID["TT_ENCODER"]
+        self.imu_seen: set[int] = set()
+        self.encoder_seen: set[int] = set()
+        self.highest_imu = 0
+        self.imu_after_later = 0
+        self.imu_before_encoder = 0
+        self.imu_frames = 0
+
+    def send(self, frames: list[can.Message]) -> None:
+        for m in frames:
+            if m.is_extended_id or len(m.data) < 4:
+                continue
+            seq = int.from_bytes(m.data[:4], "little")
+            if m.arbitration_id == self.id_encoder:
+                self.encoder_seen.add(seq)
+            elif m.arbitration_id == self.id_imu:
+                self.imu_frames += 1
+                self.imu_after_later += seq < self.highest_imu and seq not in self.imu_seen
+                self.imu_before_encoder += seq not in self.encoder_seen and seq not in self.imu_seen
+                self.highest_imu = max(self.highest_imu, seq)
+                self.imu_seen.add(seq)
+        self.end.send(frames)
+
+    def stats(self) -> dict:
+        return {"imu_frames": self.imu_frames, "imu_after_later": self.imu_after_later,
+                "imu_before_encoder": self.imu_before_encoder}
+
+    def __getattr__(self, name):
+        return getattr(self.end, name)
+
+
 class UdpEnd:
     """A UDP side: our socket, the peer's address, cannelloni's format."""
 
@@ -355,7 +398,8 @@ class CanProxy:
         self.mode = mode
         self.host_end, self.device_end = host_end, device_end
         rng = random.Random(mode.seed)
-        self.to_device = Direction(mode, device_end, rng, "to device")
+        self.wire = WireWatch(device_end)
+        self.to_device = Direction(mode, self.wire, rng, "to device")
         self.to_host = Direction(mode, host_end, rng, "to host")
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -375,7 +419,7 @@ class CanProxy:
         return self.device_end.port
 
     def stats(self) -> dict:
-        out = {}
+        out = {"wire to device": self.wire.stats()}
         for d in (self.to_device, self.to_host):
             out[d.name] = {"frames_in": d.frames_in, "frames_out": d.frames_out, "datagrams_out": d.datagrams_out,
                            "duplicated": d.duplicated, "foreign_added": d.foreign_added,
@@ -407,8 +451,12 @@ class CanProxy:
         self._thread.start()
         return self
 
-    def stop(self) -> None:
+    def request_stop(self) -> None:
+        """Ends serve() within its 50 ms turn (safe from a signal handler)."""
         self._stop.set()
+
+    def stop(self) -> None:
+        self.request_stop()
         if self._thread is not None:
             self._thread.join(timeout=5)
         self.host_end.close()
@@ -428,10 +476,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--device", required=True,
                    help="udp:HOST:PORT:LOCALPORT (the device at HOST:PORT sends to LOCALPORT) or socketcan:IFNAME")
     p.add_argument("--timeout-us", type=int, help="cannelloni -t (buffer timeout, us)")
+    p.add_argument("--race-frames", type=int, help="frames queued between a fire and the datagram (model parameter)")
     a = p.parse_args(argv)
     mode = mode_named(a.mode)
     if a.timeout_us:
         mode = replace(mode, buffer_timeout_us=a.timeout_us)
+    if a.race_frames is not None:
+        mode = replace(mode, race_frames=a.race_frames)
     host_end = UdpEnd(_address(a.listen), _address(a.host))
     kind, _, rest = a.device.partition(":")
     if kind == "socketcan":
@@ -440,13 +491,14 @@ def main(argv: list[str] | None = None) -> int:
         host, port, local = rest.rsplit(":", 2)
         device_end = UdpEnd((host, int(local)), (host, int(port)))
     proxy = CanProxy(mode, host_end, device_end)
+    signal.signal(signal.SIGTERM, lambda *_: proxy.request_stop())
     print(f"can_proxy: {mode.name}: host {a.host} <-> {a.listen} | device {a.device}", file=sys.stderr, flush=True)
     try:
         proxy.serve()
     except KeyboardInterrupt:
         pass
     finally:
-        print(f"can_proxy: {proxy.stats()}", file=sys.stderr, flush=True)
+        print(f"can_proxy stats: {json.dumps(proxy.stats())}", file=sys.stderr, flush=True)
     return 0
 
 

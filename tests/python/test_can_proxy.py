@@ -92,26 +92,27 @@ WINDOWS = {"cannelloni": 1000, "cannelloni-sort": 1000, "mixed": 256, "delay": 2
 def test_ten_minutes_through_the_proxy_lose_nothing_and_equal_sil(mode, tmp_path):
     s = paper(600.0)
     window = WINDOWS.get(mode, 128)
-    with firmware_behind_proxy(s, mode, tmp_path, window=window) as (device, mavlink_port, proxy, wire, fw):
+    with firmware_behind_proxy(s, mode, tmp_path, window=window) as (device, mavlink_port, proxy):
         r = run_hil(s, HilOptions(device=device, mavlink=f"udpin:127.0.0.1:{mavlink_port}", window=window,
                                   can_log=False, keep_telemetry=True))
+    stats = proxy.stop()
+    wire, to_device = stats["wire to device"], stats["to device"]
     fwc = r.firmware
-    print(f"{mode}: {r.realtime_factor:.0f}x real time; on the wire {wire.imu_after_later} IMU samples after a later "
-          f"one, {wire.imu_before_encoder} before their encoder; firmware reordered {fwc['imu_reordered']}; "
-          f"proxy {proxy.stats()}")
+    print(f"{mode}: {r.realtime_factor:.0f}x real time; on the wire {wire['imu_after_later']} IMU samples after a "
+          f"later one, {wire['imu_before_encoder']} before their encoder; firmware reordered {fwc['imu_reordered']}; "
+          f"proxy {stats}")
     assert r.lost == 0
     assert fwc["steps"] == s.n_steps and fwc["imu_missing"] == 0 and fwc["imu_out_of_order"] == 0
     assert fwc["encoder_stale"] == 0 and fwc["encoder_jump"] == 0
     assert_bit_identical_to_sil(r, s)
-    to_device = proxy.stats()["to device"]
     # every frame the proxy added is counted where it arrived
-    assert fwc["imu_duplicate"] == wire.imu_frames - s.n_steps
+    assert fwc["imu_duplicate"] == wire["imu_frames"] - s.n_steps
     assert fwc["unknown_frames"] == to_device["foreign_added"]
-    assert fwc["imu_reordered"] <= wire.imu_after_later  # what came after a later one, put back
+    assert fwc["imu_reordered"] <= wire["imu_after_later"]  # what came after a later one, put back
     if mode in ("cannelloni", "delay", "mixed"):
-        assert wire.imu_after_later > 0 and fwc["imu_reordered"] > 0  # the transport did reorder
+        assert wire["imu_after_later"] > 0 and fwc["imu_reordered"] > 0  # the transport did reorder
     if mode in ("cannelloni-sort", "mixed"):
-        assert wire.imu_before_encoder > s.n_steps // 2  # most IMU samples overtook their encoder reading
+        assert wire["imu_before_encoder"] > s.n_steps // 2  # most IMU samples overtook their encoder reading
     if mode == "duplicate":
         assert fwc["imu_duplicate"] > 0
     if mode in ("foreign", "mixed"):
