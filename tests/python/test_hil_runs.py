@@ -148,3 +148,31 @@ print(json.dumps({{"lost": r.lost, "peak_mb": peak, "marks": marks, "rtf": r.rea
     assert v["messages"] > 6 * 3600 * 40  # the telemetry came through (10 Hz x 4 messages and more)
     lines = sum(1 for _ in open(tmp_path / "out" / "telemetry.csv"))
     assert lines == 6 * 3600 * 10 + 1  # every GLOBAL_POSITION_INT written, streamed
+
+
+def test_positions_without_their_attitude_are_written_as_they_come(tmp_path):
+    """A stream with no ATTITUDE (a device that does not send it): the rows
+    may not wait for it without bound (memory on a long run); each is
+    written, attitude NaN, before the run ends."""
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    from rins.link.hil.outputs import TelemetryRecorder
+    from rins.sim import scenario as sc
+
+    s = sc.load(REPO / "scenarios" / "paper" / "scheme3.toml")
+    recorder = TelemetryRecorder(s, tmp_path)
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    n = 20000
+    for k in range(n):
+        msg = mavlink2.MAVLink_global_position_int_message(100 * (k + 1), 0, 0, 0, 0, 0, 0, 0, 0)
+        recorder.feed([(0.0, msg.pack(mav), ("127.0.0.1", 0))])
+        if k == n - 1:
+            recorder.telemetry_csv.flush()
+            written_before_close = sum(1 for _ in open(tmp_path / "telemetry.csv")) - 1
+    assert len(recorder._pending_positions) < 4096
+    assert written_before_close > n - 4096
+    recorder.close()
+    rows = (tmp_path / "telemetry.csv").read_text().splitlines()[1:]
+    assert len(rows) == n and rows[-1].endswith("nan,nan,nan")
+    times = [float(r.split(",")[0]) for r in rows]
+    assert times == sorted(times) and times[0] == 0.1

@@ -182,8 +182,8 @@ class TelemetryRecorder:
         rows = []
         for m in waiting:
             a = self._attitudes.get(m.time_boot_ms)
-            if a is None and not final and m.time_boot_ms > newest:
-                self._pending_positions.append(m)  # its ATTITUDE may still come
+            if a is None and not final and m.time_boot_ms > newest and len(waiting) < _ATTITUDES_KEPT:
+                self._pending_positions.append(m)  # its ATTITUDE may still come (none may: bounded)
                 continue
             rpy = (math.degrees(a.roll), math.degrees(a.pitch), math.degrees(a.yaw)) if a else (math.nan,) * 3
             rows.append(f"{m.time_boot_ms / 1000:.3f},{m.lat / 1e7:.7f},{m.lon / 1e7:.7f},{m.alt / 1000:.3f},"
