@@ -93,6 +93,7 @@ from dataclasses import dataclass, field, replace
 
 import can
 
+from . import dbc
 from .cannelloni import HEADER_SIZE, CannelloniFormatError, decode_datagram, pack_frames
 from .hil.bus import send_with_retry
 
@@ -275,10 +276,9 @@ class WireWatch:
     seq is the first 32-bit field of both)."""
 
     def __init__(self, end):
-        from .hil.frames import ID
-
+        codec = dbc.codec()
         self.end = end
-        self.id_imu, self.id_encoder = ID["IMU_SAMPLE"], ID["TT_ENCODER"]
+        self.id_imu, self.id_encoder = codec.frame_id("IMU_SAMPLE"), codec.frame_id("TT_ENCODER")
         self.imu_seen: set[int] = set()
         self.encoder_seen: set[int] = set()
         self.highest_imu = 0
@@ -498,6 +498,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         pass
     finally:
+        proxy.stop()
         print(f"can_proxy stats: {json.dumps(proxy.stats())}", file=sys.stderr, flush=True)
     return 0
 

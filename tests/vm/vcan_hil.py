@@ -126,11 +126,18 @@ def part_bridge(s, sil, out: Path, foreign: int) -> dict:
     conf.write_text(HilRun.config_text_for(s, window=window))
     host_port, listen_port, mavlink_port = free_udp_port(), free_udp_port(), free_udp_port()
     watch = BusWatch(Path("/tmp/candump-bridge.log"), foreign)
+    fw_log = open("/tmp/rins-fw-bridge.stderr", "w+")  # a file: a pipe nobody reads during the run would fill
     fw = subprocess.Popen([str(FW), "--config", str(conf), "--can", "socketcan:vcan0",
-                           "--mavlink", f"udp:127.0.0.1:{mavlink_port}"], stderr=subprocess.PIPE, text=True)
+                           "--mavlink", f"udp:127.0.0.1:{mavlink_port}"], stderr=fw_log, text=True)
     proxy = subprocess.Popen([sys.executable, "-m", "rins.link.can_proxy", "--mode", "cannelloni", "--timeout-us", "2000",
                               "--host", f"127.0.0.1:{host_port}", "--listen", f"127.0.0.1:{listen_port}",
                               "--device", "socketcan:vcan0"], stderr=subprocess.PIPE, text=True)
+    # under software emulation the proxy takes many seconds to start: its first
+    # line says it listens (the firmware repeats its hello meanwhile)
+    ready = proxy.stderr.readline()
+    if "can_proxy:" not in ready:
+        fw.terminate()
+        raise RuntimeError(f"the CAN proxy did not start: {ready}{proxy.stderr.read()[-2000:]}")
     progress_calls = [0]
 
     def progress(n):
@@ -142,12 +149,20 @@ def part_bridge(s, sil, out: Path, foreign: int) -> dict:
         r = run_hil(s, HilOptions(device=AttachedDevice(f"udp:127.0.0.1:{listen_port}:{host_port}"), window=window,
                                   mavlink=f"udpin:127.0.0.1:{mavlink_port}", can_log=False, keep_telemetry=True,
                                   progress=progress, hello_timeout_s=60.0))
+    except Exception as exc:
+        failure = exc
+    else:
+        failure = None
     finally:
         bus = watch.finish()
         fw.send_signal(signal.SIGTERM)
-        fw_err = fw.communicate(timeout=30)[1]
-        proxy.send_signal(signal.SIGINT)
+        fw.wait(timeout=30)
+        fw_log.seek(0)
+        fw_err = fw_log.read()
+        proxy.send_signal(signal.SIGTERM)
         proxy_err = proxy.communicate(timeout=30)[1]
+    if failure is not None:  # with what the firmware and the proxy said
+        raise RuntimeError(f"{failure}\nfirmware: {fw_err[-1500:]}\nproxy: {proxy_err[-1500:]}") from failure
     compared, mismatches = compare(r, sil)
     return dict(samples=s.n_steps, wall_s=r.wall_s, realtime_factor=r.realtime_factor, lost=r.lost,
                 firmware={k: v for k, v in r.firmware.items() if k != "stderr"}, host=r.host, bus=bus,

@@ -9,7 +9,6 @@ import math
 import can
 import numpy as np
 
-from ...sim.turntable import encoder_counts
 from .. import dbc
 
 ID = {name: dbc.codec().frame_id(name) for name in dbc.codec().names()}
@@ -53,6 +52,8 @@ ENCODER_RATE_SCALE = dbc.database().get_message_by_name("TT_ENCODER").get_signal
 
 def block_frames(chunk, first_seq: int) -> tuple[list[bytes], list[bytes]]:
     """IMU_SAMPLE and TT_ENCODER payloads of every sample of a chunk."""
+    from ...sim.turntable import encoder_counts  # here: a bridge reading these frames needs no simulator (numba)
+
     n = chunk.n
     seq = np.arange(first_seq, first_seq + n, dtype=np.uint32)
     imu = np.zeros(n, dtype=IMU_DTYPE)
