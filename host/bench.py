@@ -18,8 +18,8 @@
     hil_udp_realtime_factor   simulated seconds per wall second, HIL over UDP, 100 Hz, 10 simulated minutes
     hil_udp_proxy_realtime_factor  the same through the CAN proxy in its cannelloni mode (-t 100000 us,
                               the firmware behind it on UDP, window 1000: cannelloni holds each FW_ACK 100 ms)
-    hil_rss_mb_per_h          the host process's RSS growth per simulated hour over a 3 h HIL run at --speed 0
-                              (RSS at 1 h and at 3 h, outputs streamed to disk); its peak beside it
+    hil_rss_mb_per_h          the RSS growth per simulated hour of `rins hil`'s process tree over a 3 h run at
+                              --speed 0 (least squares past the first hour, outputs streamed); its peak beside it
     hil_vcan_realtime_factor  the same over SocketCAN vcan0 (natively, or in a VM under software emulation)
     calibrate_19pos_s         one calibration end to end: the 19-position plan simulated on the lab table,
                               both triads estimated, the calibration file written (as `rins calibrate`)
@@ -286,42 +286,19 @@ def bench_hil_proxy() -> None:
          f"{wire['imu_before_encoder']} IMU frames before their encoder on the wire")
 
 
-_RSS_SCRIPT = """
-import json, resource, sys
-from dataclasses import replace
-from pathlib import Path
-from rins.bench import paper_scenario
-from rins.link.hil import HilOptions, run_hil
-
-def rss_mb():
-    for line in open("/proc/self/status"):
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
-
-s = paper_scenario(3 * 3600.0, all_errors=False)
-marks, done = {}, [0]
-def progress(n):
-    done[0] += n
-    if done[0] % 360000 == 0:
-        marks[done[0] // 360000] = rss_mb()
-r = run_hil(s, HilOptions(out=Path(sys.argv[1]), progress=progress))
-print(json.dumps({"lost": r.lost, "marks": marks, "rtf": r.realtime_factor,
-                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
-"""
-
-
 def bench_hil_rss() -> None:
+    sys.path.insert(0, str(REPO / "tests" / "python"))
+    from memory_support import growth_mb_per_h, hil_memory
+
     with tempfile.TemporaryDirectory() as tmp:
-        proc = subprocess.run([sys.executable, "-c", _RSS_SCRIPT, tmp], capture_output=True, text=True, cwd=REPO,
-                              timeout=1800)
-    if proc.returncode != 0:
-        emit("hil_rss_mb_per_h", "n/a", proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "failed")
+        v = hil_memory(3.0, Path(tmp) / "out")
+    if v["exit_code"] != 0 or not v["samples"]:
+        emit("hil_rss_mb_per_h", "n/a", v["stderr"].strip().splitlines()[-1] if v["stderr"].strip() else "failed")
         return
-    v = json.loads(proc.stdout.strip().splitlines()[-1])
-    marks = {int(k): m for k, m in v["marks"].items()}
-    emit("hil_rss_mb_per_h", (marks[3] - marks[1]) / 2,
-         f"RSS {marks[1]:.0f} MB at 1 h, {marks[3]:.0f} MB at 3 h, peak {v['peak_mb']:.0f} MB; "
-         f"{v['rtf']:.0f}x real time, lost {v['lost']}; goal: a 24 h run under 300 MB")
+    growth, at_1h = growth_mb_per_h(v["samples"])
+    emit("hil_rss_mb_per_h", growth,
+         f"process tree (CLI, recorder, firmware): {at_1h:.0f} MB at 1 h, peak {v['peak_mb']:.0f} MB over 3 h; "
+         f"24 h would reach {at_1h + 23 * growth:.0f} MB (goal: under 300 MB)")
 
 
 def bench_hil_vcan() -> None:

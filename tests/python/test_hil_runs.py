@@ -14,6 +14,7 @@ from pathlib import Path
 import can
 import pytest
 
+from memory_support import growth_mb_per_h, hil_memory
 from rins.link.hil.bus import free_udp_port
 
 REPO = Path(__file__).resolve().parents[2]
@@ -108,45 +109,26 @@ def test_ctrl_c_stops_the_firmware_and_keeps_what_the_run_has(tmp_path):
 
 
 def test_a_six_hour_run_keeps_its_memory_flat(tmp_path):
-    """The host process's peak RSS over a 6 h run at --speed 0, and its growth
-    per hour (RSS at 1 h and at the end), outputs streamed to disk."""
-    script = tmp_path / "long_run.py"
-    script.write_text(f'''
-import json, resource, sys
-from dataclasses import replace
-from pathlib import Path
-from rins.link.hil import HilOptions, run_hil
-from rins.sim import scenario as sc
-
-def rss_mb():
-    for line in open("/proc/self/status"):
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
-
-s = replace(sc.load(Path({str(REPO)!r}) / "scenarios" / "paper" / "scheme3.toml"), duration_s=6 * 3600.0)
-marks = {{}}
-done = [0]
-def progress(n):
-    done[0] += n
-    if done[0] % 360000 == 0:
-        marks[done[0] // 360000] = rss_mb()
-r = run_hil(s, HilOptions(out=Path({str(tmp_path / "out")!r}), progress=progress))
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-print(json.dumps({{"lost": r.lost, "peak_mb": peak, "marks": marks, "rtf": r.realtime_factor,
-                  "can_log": r.can_log, "messages": r.telemetry_messages, "steps": r.firmware["steps"]}}))
-''')
-    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=1200, cwd=REPO)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    v = json.loads(proc.stdout.strip().splitlines()[-1])
-    marks = {int(k): m for k, m in v["marks"].items()}
-    growth = (marks[6] - marks[1]) / 5
-    print(f"6 h HIL: peak RSS {v['peak_mb']:.0f} MB; RSS at 1 h {marks[1]:.0f} MB, at 6 h {marks[6]:.0f} MB: "
-          f"{growth:+.1f} MB/h; {v['rtf']:.0f}x real time; candump log {v['can_log']}")
-    assert v["lost"] == 0 and v["steps"] == 6 * 360000
-    assert v["can_log"] == "off"  # auto: none past an hour
+    """`rins hil` for 6 h at --speed 0, measured from outside: the whole
+    process tree's RSS (CLI, telemetry recorder, firmware) stays under
+    300 MB, and its growth per simulated hour past the first hour is small
+    enough that 24 h would stay under 300 MB too; outputs streamed to disk;
+    the candump log off past an hour, as the summary says."""
+    out = tmp_path / "out"
+    v = hil_memory(6.0, out)
+    assert v["exit_code"] == 0, v["stderr"][-3000:]
+    growth, at_1h = growth_mb_per_h(v["samples"])
+    print(f"6 h HIL: tree RSS peak {v['peak_mb']:.0f} MB (largest process {v['largest_process_peak_mb']:.0f} MB); "
+          f"{at_1h:.0f} MB at 1 h, {growth:+.2f} MB/h after; {len(v['samples'])} samples")
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["lost"] == 0 and summary["firmware"]["steps"] == 6 * 360000
+    assert summary["can_log"] == "off" and not list(out.glob("can.log*"))  # auto: none past an hour
+    assert "candump log: none" in v["stdout"]  # and the summary says so
     assert v["peak_mb"] < 300
-    assert v["messages"] > 6 * 3600 * 40  # the telemetry came through (10 Hz x 4 messages and more)
-    lines = sum(1 for _ in open(tmp_path / "out" / "telemetry.csv"))
+    assert v["samples"][-1][0] > 5.5  # sampled to the end
+    assert at_1h + growth * 23 < 300  # a 24 h run: bounded too
+    assert summary["telemetry_messages"] > 6 * 3600 * 40  # the telemetry came through (10 Hz x 4 messages and more)
+    lines = sum(1 for _ in open(out / "telemetry.csv"))
     assert lines == 6 * 3600 * 10 + 1  # every GLOBAL_POSITION_INT written, streamed
 
 
