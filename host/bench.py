@@ -298,7 +298,7 @@ def bench_hil_rss() -> None:
     growth, at_1h = growth_mb_per_h(v["samples"])
     emit("hil_rss_mb_per_h", growth,
          f"process tree (CLI, recorder, firmware): {at_1h:.0f} MB at 1 h, peak {v['peak_mb']:.0f} MB over 3 h; "
-         f"24 h would reach {at_1h + 23 * growth:.0f} MB (goal: under 300 MB)")
+         f"24 h at that growth (if any): {at_1h + 23 * max(growth, 0.0):.0f} MB (goal: under 300 MB)")
 
 
 def bench_hil_vcan() -> None:
