@@ -13,7 +13,7 @@ import can
 import pytest
 
 from proxy_support import REPO, firmware_behind_proxy
-from rins.link.can_proxy import CannelloniBuffer, mode_named
+from rins.link.can_proxy import MODES, CannelloniBuffer, mode_named
 from rins.link.hil import HilOptions, run_hil
 from rins.link.hil.config import REORDER_CAPACITY
 from test_hil import assert_bit_identical_to_sil, paper
@@ -88,7 +88,7 @@ def test_the_firmware_reorder_capacity_is_the_hosts():
 WINDOWS = {"cannelloni": 1000, "cannelloni-sort": 1000, "mixed": 256, "delay": 256}
 
 
-@pytest.mark.parametrize("mode", ["split", "cannelloni", "cannelloni-sort", "delay", "duplicate", "foreign", "mixed"])
+@pytest.mark.parametrize("mode", list(MODES))  # every mode the proxy has
 def test_ten_minutes_through_the_proxy_lose_nothing_and_equal_sil(mode, tmp_path):
     s = paper(600.0)
     window = WINDOWS.get(mode, 128)
