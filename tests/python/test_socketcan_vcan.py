@@ -72,6 +72,7 @@ def test_ten_minutes_over_socketcan_vcan0_lose_nothing_and_equal_sil(tmp_path):
         assert part["compared"] > 0 and part["mismatches"] == 0
         # can-utils: candump saw every sample's two frames, and cangen's
         assert bus["cangen_exit"] == 0
+        assert bus["candump"].get("dropped", 0) == 0, "candump's own socket queue overflowed (candump -d)"
         assert bus["candump"].get("100") == part["samples"] and bus["candump"].get("110") == part["samples"]
         assert bus["candump"].get("extended") == FOREIGN
         # the foreign frames are counted where they arrive, and survived

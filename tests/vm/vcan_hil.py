@@ -35,6 +35,7 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "python"))
 FW = REPO / "build" / "rins-fw"
 CANDUMP_ID = re.compile(r"^\(\S+\) vcan0 ([0-9A-F]+)#")
+CANDUMP_DROPS = re.compile(r"^DROPCOUNT: dropped (\d+) CAN frame")
 
 
 def ensure_vcan0() -> str:
@@ -55,7 +56,12 @@ class BusWatch:
     def __init__(self, log: Path, foreign: int):
         self.log = log
         self.foreign = foreign
-        self.candump = subprocess.Popen(["candump", "-L", "vcan0"], stdout=open(log, "w"), stderr=subprocess.PIPE)
+        # -r 8 MiB: an observer under software emulation, writing through 9p,
+        # falls behind; vcan drops what does not fit a socket's queue, so
+        # candump gets a queue the whole burst fits in, and -d says whether
+        # it dropped any all the same
+        self.candump = subprocess.Popen(["candump", "-L", "-d", "-r", str(8 << 20), "vcan0"], stdout=open(log, "w"),
+                                        stderr=subprocess.PIPE)
         time.sleep(0.3)
         self.cangen = None
 
@@ -74,7 +80,10 @@ class BusWatch:
         with open(self.log) as f:
             for line in f:
                 m = CANDUMP_ID.match(line)
-                if m:
+                drops = CANDUMP_DROPS.match(line)
+                if drops:
+                    counts["dropped"] = counts.get("dropped", 0) + int(drops.group(1))
+                elif m:
                     ident = m.group(1)
                     key = "extended" if len(ident) == 8 else ident
                     counts[key] = counts.get(key, 0) + 1
