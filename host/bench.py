@@ -33,6 +33,10 @@
     mcu_nav_over_x86_instructions_ratio  mcu_nav_instructions_per_step / core_instructions_per_step (peer: x86-64)
     hil_mcu_over_udp_realtime_ratio  hil_mcu_realtime_factor / hil_udp_realtime_factor (peer: the Linux target)
     hil_udp_realtime_factor   simulated seconds per wall second, HIL over UDP, 100 Hz, 10 simulated minutes
+    hil_udp_proxy_realtime_factor  the same through the CAN proxy in its cannelloni mode (-t 100000 us,
+                              the firmware behind it on UDP, window 1000: cannelloni holds each FW_ACK 100 ms)
+    hil_rss_mb_per_h          the RSS growth per simulated hour of `rins hil`'s process tree over a 3 h run at
+                              --speed 0 (least squares past the first hour, outputs streamed); its peak beside it
     hil_vcan_realtime_factor  the same over SocketCAN vcan0 (natively, or in a VM under software emulation)
     calibrate_19pos_s         one calibration end to end: the 19-position plan simulated on the lab table,
                               both triads estimated, the calibration file written (as `rins calibrate`)
@@ -368,6 +372,7 @@ def bench_hil_udp() -> None:
     emit("hil_udp_realtime_factor", r.realtime_factor, f"{r.samples} samples in {r.wall_s:.2f} s, lost {r.lost}; goal >= 500")
 
 
+<<<<<<< HEAD
 def bench_hil_mcu() -> None:
     from .link.hil import HilOptions, run_hil
     from .link.targets import mcu
@@ -387,6 +392,37 @@ def bench_hil_mcu() -> None:
     emit("hil_mcu_realtime_factor", r.realtime_factor, f"{r.samples} samples in {r.wall_s:.1f} s, lost {r.lost}")
     emit_ratio("hil_mcu_over_udp_realtime_ratio", "hil_mcu_realtime_factor", "hil_udp_realtime_factor",
                "the board over SLCAN against the Linux target over UDP, same scenario length, same run")
+=======
+def bench_hil_proxy() -> None:
+    sys.path.insert(0, str(REPO / "tests" / "python"))
+    from proxy_support import firmware_behind_proxy
+
+    from .link.hil import HilOptions, run_hil
+
+    s = paper_scenario(600.0, all_errors=False)
+    with tempfile.TemporaryDirectory() as tmp, \
+            firmware_behind_proxy(s, "cannelloni", Path(tmp), window=1000) as (device, port, proxy):
+        r = run_hil(s, HilOptions(device=device, mavlink=f"udpin:127.0.0.1:{port}", window=1000, can_log=False))
+    wire = proxy.stop()["wire to device"]
+    emit("hil_udp_proxy_realtime_factor", r.realtime_factor,
+         f"{r.samples} samples in {r.wall_s:.2f} s, lost {r.lost}, {r.firmware.get('imu_reordered')} re-sequenced, "
+         f"{wire['imu_before_encoder']} IMU frames before their encoder on the wire")
+
+
+def bench_hil_rss() -> None:
+    sys.path.insert(0, str(REPO / "tests" / "python"))
+    from memory_support import growth_mb_per_h, hil_memory
+
+    with tempfile.TemporaryDirectory() as tmp:
+        v = hil_memory(3.0, Path(tmp) / "out")
+    if v["exit_code"] != 0 or not v["samples"]:
+        emit("hil_rss_mb_per_h", "n/a", v["stderr"].strip().splitlines()[-1] if v["stderr"].strip() else "failed")
+        return
+    growth, at_1h = growth_mb_per_h(v["samples"])
+    emit("hil_rss_mb_per_h", growth,
+         f"process tree (CLI, recorder, firmware): {at_1h:.0f} MB at 1 h, peak {v['peak_mb']:.0f} MB over 3 h; "
+         f"24 h at that growth (if any): {at_1h + 23 * max(growth, 0.0):.0f} MB (goal: under 300 MB)")
+>>>>>>> link-can
 
 
 def bench_hil_vcan() -> None:
@@ -457,8 +493,13 @@ def bench_fuzz() -> None:
 def main() -> int:
     print(f"# rins benchmarks, {time.strftime('%Y-%m-%d %H:%M:%S')}, {os.cpu_count()} cores", flush=True)
     for name, fn in (("core", bench_core), ("align", bench_align), ("sim", bench_sim), ("sil", bench_sil_and_pyins),
+<<<<<<< HEAD
                      ("sweep", bench_sweep), ("hil_udp", bench_hil_udp), ("hil_mcu", bench_hil_mcu),
                      ("hil_vcan", bench_hil_vcan), ("calibrate", bench_calibrate), ("fuzz", bench_fuzz)):
+=======
+                     ("hil_udp", bench_hil_udp), ("hil_proxy", bench_hil_proxy), ("hil_rss", bench_hil_rss),
+                     ("hil_vcan", bench_hil_vcan), ("calibrate", bench_calibrate)):
+>>>>>>> link-can
         if name in SKIP:
             continue
         fn()

@@ -148,10 +148,12 @@ WRAP(fw_ack)
 PROBE(fw_ack, seq)
 PROBE(fw_ack, health)
 PROBE(fw_ack, faults)
+PROBE(fw_ack, commands)
 static const struct field fw_ack_fields[] = {
     FIELD(fw_ack, seq),
     FIELD(fw_ack, health),
     FIELD(fw_ack, faults),
+    FIELD(fw_ack, commands),
 };
 
 WRAP(fw_status)
@@ -180,12 +182,14 @@ PROBE(fw_status2, steps)
 PROBE(fw_status2, frames_sent)
 PROBE(fw_status2, samples_rejected)
 PROBE(fw_status2, outbox_overflow)
+PROBE(fw_status2, imu_reordered)
 static const struct field fw_status2_fields[] = {
     FIELD(fw_status2, imu_timeouts),
     FIELD(fw_status2, steps),
     FIELD(fw_status2, frames_sent),
     FIELD(fw_status2, samples_rejected),
     FIELD(fw_status2, outbox_overflow),
+    FIELD(fw_status2, imu_reordered),
 };
 
 WRAP(fw_link_status)

@@ -545,7 +545,8 @@ static void test_heartbeat_state_follows_the_firmware(void **state)
     feed_imu(f, 1u);
     feed_imu(f, 2u);
     assert_int_equal(heartbeat_state(f, fw_app_faults(&f->app)), MAV_STATE_ACTIVE);
-    feed_imu(f, 4u); /* sample 3 missing: a gap */
+    feed_imu(f, 4u); /* sample 3 missing: sample 4 waits for it in the reorder buffer ... */
+    (void)fw_app_poll(&f->app, 1.0 + 2.5, &f->out); /* ... until link.reorder_timeout_s (2 s): a gap */
     assert_int_equal(heartbeat_state(f, fw_app_faults(&f->app)), MAV_STATE_CRITICAL);
     assert_int_equal(heartbeat_state(f, FW_FAULT_ENCODER_JUMP), MAV_STATE_CRITICAL);
     feed_imu(f, 5u);

@@ -67,6 +67,48 @@ static void clear(fw_outbox_t *out)
     out->n_telemetry = 0u;
 }
 
+/* One frame, and the work it leaves, as a platform does it: the frame, then
+ * fw_app_poll while fw_app_pending (the next frame only once fw_app_ready). */
+static void give_frame(fw_app_t *app, const rins_can_frame_t *fr, double now_s,
+                       void (*inspect)(const fw_app_t *, const fw_outbox_t *, void *), void *context)
+{
+    assert_true(fw_app_ready(app));
+    (void)fw_app_on_frame(app, fr, now_s, &out_storage);
+    for (;;) {
+        fw_app_flush_ack(app, &out_storage);
+        if (inspect != NULL) {
+            inspect(app, &out_storage, context);
+        }
+        clear(&out_storage);
+        if (!fw_app_pending(app) && fw_app_ready(app)) {
+            break;
+        }
+        (void)fw_app_poll(app, now_s, &out_storage);
+    }
+}
+
+/* TT_ENCODER seq at angle 0, then IMU_SAMPLE seq, at wall time now_s, and
+ * the app's work left over as a platform does it (fw_app_poll while
+ * fw_app_pending, at most FW_APP_MAX_STEPS_PER_CALL steps a call), each
+ * outbox shown to `inspect` and cleared in between. */
+static void give_sample(fw_app_t *app, uint32_t seq, int32_t dv_1, int32_t dv_2, double now_s,
+                        void (*inspect)(const fw_app_t *, const fw_outbox_t *, void *), void *context)
+{
+    struct rins_can_db_tt_encoder_t e;
+    rins_can_frame_t fr;
+    memset(&e, 0, sizeof e);
+    memset(&fr, 0, sizeof fr);
+    e.seq = seq;
+    fr.id = RINS_CAN_DB_TT_ENCODER_FRAME_ID;
+    fr.fd = 1u;
+    fr.brs = 1u;
+    fr.len = RINS_CAN_DB_TT_ENCODER_LENGTH;
+    assert_int_equal(rins_can_db_tt_encoder_pack(fr.data, &e, sizeof fr.data), RINS_CAN_DB_TT_ENCODER_LENGTH);
+    give_frame(app, &fr, now_s, inspect, context);
+    fr = imu_frame(seq, dv_1, dv_2);
+    give_frame(app, &fr, now_s, inspect, context);
+}
+
 static int texts_containing(const fw_outbox_t *out, const char *what)
 {
     size_t i;
@@ -106,6 +148,17 @@ static void test_a_tiny_telemetry_rate_is_refused_in_the_configuration(void **st
     assert_int_equal(fw_config_set(&cfg, "telemetry.attitude_hz", "0.000999", error, sizeof error), -1);
 }
 
+static void count_attitude_items(const fw_app_t *app, const fw_outbox_t *out, void *context)
+{
+    size_t i;
+    (void)app;
+    for (i = 0; i < out->n_telemetry; ++i) {
+        if ((out->telemetry[i].kinds & FW_TEL_ATTITUDE) != 0u) {
+            ++*(uint32_t *)context;
+        }
+    }
+}
+
 static void test_a_tiny_telemetry_rate_is_refused_by_param_set_and_telemetry_goes_on(void **state)
 {
     fw_config_t cfg;
@@ -126,15 +179,7 @@ static void test_a_tiny_telemetry_rate_is_refused_by_param_set_and_telemetry_goe
     assert_int_equal(fw_app_param_set(app, (uint16_t)index, 0.0009f), -1);
     /* 10 Hz at 100 Hz: one attitude item every 10 samples, still */
     for (k = 1u; k <= 100u; ++k) {
-        const rins_can_frame_t fr = imu_frame(k, 0, 97930000);
-        size_t i;
-        (void)fw_app_on_frame(app, &fr, 0.01 * (double)k, &out_storage);
-        for (i = 0; i < out_storage.n_telemetry; ++i) {
-            if ((out_storage.telemetry[i].kinds & FW_TEL_ATTITUDE) != 0u) {
-                ++items;
-            }
-        }
-        clear(&out_storage);
+        give_sample(app, k, 0, 97930000, 0.01 * (double)k, count_attitude_items, &items);
     }
     assert_int_equal(items, 10u);
 }
@@ -159,6 +204,20 @@ static void test_time_boot_ms_wraps_modulo_2_to_the_32(void **state)
     assert_true(rins_telemetry_time_boot_ms(1.0e300) < 4294967296.0); /* defined, whatever it is */
 }
 
+static void check_time_boot_ms(const fw_app_t *app, const fw_outbox_t *out, void *context)
+{
+    size_t i;
+    for (i = 0; i < out->n_telemetry; ++i) {
+        /* steps of 1 s: time_boot_ms = steps * 1000 mod 2^32 (an item only for a
+         * received sample, the last step of the call that made it) */
+        const uint64_t ms = (uint64_t)app->counters.steps * 1000u;
+        assert_int_equal(out->telemetry[i].telemetry.time_boot_ms, (uint32_t)(ms % 4294967296u));
+        if (ms >= 4294967296u) {
+            ++*(uint32_t *)context;
+        }
+    }
+}
+
 /* A peer that skips 3600 sequence numbers at a time with 1 s steps takes
  * the simulated clock past 49.7 days in a second of wall time; telemetry
  * time then wraps by the rule (the sanitizer build aborts on the old
@@ -177,18 +236,7 @@ static void test_skipping_peer_takes_time_boot_ms_past_the_wrap(void **state)
     assert_int_equal(fw_config_set(&cfg, "telemetry.imu_hz", "0", error, sizeof error), 0);
     app = make_app(&cfg);
     while (app->counters.steps < 4400000u) {
-        const rins_can_frame_t fr = imu_frame(seq, 0, 0);
-        size_t i;
-        (void)fw_app_on_frame(app, &fr, 0.0, &out_storage);
-        for (i = 0; i < out_storage.n_telemetry; ++i) {
-            /* steps of 1 s: time_boot_ms = steps * 1000 mod 2^32 */
-            const uint64_t expected = ((uint64_t)app->counters.steps * 1000u) % 4294967296u;
-            assert_int_equal(out_storage.telemetry[i].telemetry.time_boot_ms, (uint32_t)expected);
-            if ((uint64_t)app->counters.steps * 1000u >= 4294967296u) {
-                ++wrapped;
-            }
-        }
-        clear(&out_storage);
+        give_sample(app, seq, 0, 0, 0.0, check_time_boot_ms, &wrapped);
         seq += 3601u; /* 3600 missing: filled */
     }
     assert_true(wrapped > 0u);
@@ -379,41 +427,48 @@ static void test_nan_corrections_and_states_are_refused(void **state)
     assert_near(after.velocity_enu_mps[1], before.velocity_enu_mps[1] - 0.5, 1e-15);
 }
 
+typedef struct {
+    int announced;
+    int reinit_texts;
+    uint16_t ack_health;
+    uint16_t ack_faults;
+} invalid_seen_t;
+
+static void watch_invalid_state(const fw_app_t *app, const fw_outbox_t *out, void *context)
+{
+    invalid_seen_t *seen = context;
+    size_t i;
+    (void)app;
+    for (i = 0; i < out->n_frames; ++i) {
+        if (out->frames[i].id == RINS_CAN_DB_FW_ACK_FRAME_ID) {
+            struct rins_can_db_fw_ack_t a;
+            assert_int_equal(rins_can_db_fw_ack_unpack(&a, out->frames[i].data, out->frames[i].len), 0);
+            seen->ack_health = (uint16_t)(seen->ack_health | a.health);
+            seen->ack_faults = (uint16_t)(seen->ack_faults | a.faults);
+        }
+    }
+    seen->announced += texts_containing(out, "navigation state invalid");
+    seen->reinit_texts += texts_containing(out, "re-initialised from the configuration");
+}
+
 static void test_the_firmware_flags_and_recovers_from_an_invalid_state(void **state)
 {
     fw_config_t cfg;
     fw_app_t *app;
     char error[256];
     uint32_t k;
-    int announced = 0;
-    int reinit_texts = 0;
-    uint16_t ack_health = 0u;
-    uint16_t ack_faults = 0u;
+    invalid_seen_t seen = {0, 0, 0u, 0u};
     (void)state;
     fw_config_default(&cfg);
     assert_int_equal(fw_config_set(&cfg, "accel.lsb", "1", error, sizeof error), 0);
     app = make_app(&cfg);
     for (k = 1u; k <= 150u; ++k) {
-        const rins_can_frame_t fr = imu_frame(k, 2147483647, 97930000); /* 2^31 m/s forward in a step */
-        size_t i;
-        (void)fw_app_on_frame(app, &fr, 0.01 * (double)k, &out_storage);
-        fw_app_flush_ack(app, &out_storage);
-        for (i = 0; i < out_storage.n_frames; ++i) {
-            if (out_storage.frames[i].id == RINS_CAN_DB_FW_ACK_FRAME_ID) {
-                struct rins_can_db_fw_ack_t a;
-                assert_int_equal(rins_can_db_fw_ack_unpack(&a, out_storage.frames[i].data, out_storage.frames[i].len), 0);
-                ack_health = (uint16_t)(ack_health | a.health);
-                ack_faults = (uint16_t)(ack_faults | a.faults);
-            }
-        }
-        announced += texts_containing(&out_storage, "navigation state invalid");
-        reinit_texts += texts_containing(&out_storage, "re-initialised from the configuration");
-        clear(&out_storage);
+        give_sample(app, k, 2147483647, 97930000, 0.01 * (double)k, watch_invalid_state, &seen); /* 2^31 m/s forward */
     }
-    assert_int_equal(announced, 1);                 /* once */
-    assert_int_equal(reinit_texts, 1);
-    assert_true((ack_faults & FW_FAULT_NAV_INVALID) != 0u);
-    assert_true((ack_health & RINS_HEALTH_STATE_INVALID) != 0u); /* the navigation's bits, 0..7 */
+    assert_int_equal(seen.announced, 1);                 /* once */
+    assert_int_equal(seen.reinit_texts, 1);
+    assert_true((seen.ack_faults & FW_FAULT_NAV_INVALID) != 0u);
+    assert_true((seen.ack_health & RINS_HEALTH_STATE_INVALID) != 0u); /* the navigation's bits, 0..7 */
     assert_int_equal(app->counters.nav_invalid, 150u); /* every step refused */
     assert_int_equal(app->counters.nav_reinits, 1u);   /* after 100 of them (1 s) */
     assert_int_equal(app->counters.steps, 150u);

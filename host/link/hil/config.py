@@ -95,10 +95,21 @@ def _lines(struct: ctypes.Structure, path: tuple[str, ...] = ()) -> list[str]:
     return lines
 
 
-def firmware_config_text(scenario: sc.Scenario, initial_encoder_rad: float, imu_timeout_s: float) -> str:
+REORDER_CAPACITY = 256  # FW_REORDER_CAPACITY (firmware/src/app/fw_reorder.h; checked by tests/python/test_can_proxy.py)
+
+
+def firmware_config_text(scenario: sc.Scenario, initial_encoder_rad: float, imu_timeout_s: float,
+                         window: int = 128) -> str:
     """The firmware's key = value configuration for a scenario (fw_config.h):
+<<<<<<< HEAD
     the same ins_config() the SIL run uses, every double exact (_fmt)."""
     cfg = ins_config(scenario, initial_encoder_rad)
+=======
+    the same nav_config() the SIL run uses, every double exact (repr).  The
+    reorder buffer holds the whole lock-step window (up to its capacity):
+    then no reordering within the window can make a sample look missing."""
+    cfg = nav_config(scenario, initial_encoder_rad)
+>>>>>>> link-can
     lines = [f"# rins-fw configuration for scenario '{scenario.name}' (written by rins hil)"]
     lines += _lines(cfg)
     t = scenario.turntable
@@ -108,4 +119,5 @@ def firmware_config_text(scenario: sc.Scenario, initial_encoder_rad: float, imu_
     lines.append("rotation.positions_rad = " + ", ".join(_fmt(x) for x in t.positions_rad))
     lines.append(f"rotation.dwell_s = {_fmt(t.dwell_s)}")
     lines.append(f"link.imu_timeout_s = {_fmt(imu_timeout_s)}")
+    lines.append(f"link.reorder_depth = {min(window, REORDER_CAPACITY)}")
     return "\n".join(lines) + "\n"

@@ -9,11 +9,14 @@ import math
 import can
 import numpy as np
 
-from ...sim.turntable import encoder_counts
 from .. import dbc
 
 ID = {name: dbc.codec().frame_id(name) for name in dbc.codec().names()}
+<<<<<<< HEAD
 RUN_START, RUN_END = (dbc.choices("HOST_CONTROL", "command")[c] for c in ("run_start", "run_end"))
+=======
+RUN_START, RUN_END, ACK_REQUEST = 1, 2, 3  # HOST_CONTROL commands (3: the firmware answers with FW_ACK)
+>>>>>>> link-can
 
 _NUMPY_CODES = {"B": "u1", "b": "i1", "H": "<u2", "h": "<i2", "I": "<u4", "i": "<i4", "Q": "<u8", "q": "<i8",
                 "f": "<f4", "d": "<f8"}
@@ -53,6 +56,8 @@ ENCODER_RATE_SCALE = dbc.database().get_message_by_name("TT_ENCODER").get_signal
 
 def block_frames(chunk, first_seq: int) -> tuple[list[bytes], list[bytes]]:
     """IMU_SAMPLE and TT_ENCODER payloads of every sample of a chunk."""
+    from ...sim.turntable import encoder_counts  # here: a bridge reading these frames needs no simulator (numba)
+
     n = chunk.n
     seq = np.arange(first_seq, first_seq + n, dtype=np.uint32)
     imu = np.zeros(n, dtype=IMU_DTYPE)

@@ -1,0 +1,60 @@
+"""A HIL run through the CAN proxy (rins.link.can_proxy) in a process of its
+own, as a real bridge is: build/rins-fw started here on UDP, the proxy
+between it and the host, the host attached (rins hil --attach's device);
+the proxy's counts (what it added, what it put on the wire in which order)
+read from its last line when it stops."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+from rins.link.hil import AttachedDevice
+from rins.link.hil.bus import free_udp_port
+from rins.link.hil.run import HilRun
+
+REPO = Path(__file__).resolve().parents[2]
+FW = REPO / "build" / "rins-fw"
+
+
+class ProxyProcess:
+    def __init__(self, mode: str, host_port: int, listen_port: int, fw_port: int, device_port: int):
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "rins.link.can_proxy", "--mode", mode, "--host", f"127.0.0.1:{host_port}",
+             "--listen", f"127.0.0.1:{listen_port}", "--device", f"udp:127.0.0.1:{fw_port}:{device_port}"],
+            stderr=subprocess.PIPE, text=True)
+        self._stats: dict | None = None
+        assert "can_proxy:" in self.process.stderr.readline()  # it is listening
+
+    def stop(self) -> dict:
+        if self._stats is None:
+            self.process.send_signal(signal.SIGTERM)
+            err = self.process.communicate(timeout=30)[1]
+            line = [x for x in err.splitlines() if x.startswith("can_proxy stats: ")][-1]
+            self._stats = json.loads(line.removeprefix("can_proxy stats: "))
+        return self._stats
+
+
+@contextmanager
+def firmware_behind_proxy(scenario, mode_name: str, tmp_path: Path, window: int = 128):
+    """Yields (device, mavlink_port, proxy); proxy.stop() gives its counts
+    (called on leaving, too)."""
+    conf = tmp_path / f"rins-fw-{mode_name}.conf"
+    conf.write_text(HilRun.config_text_for(scenario, window=window))
+    fw_port, device_port, host_port, listen_port, mavlink_port = (free_udp_port() for _ in range(5))
+    proxy = ProxyProcess(mode_name, host_port, listen_port, fw_port, device_port)
+    fw = subprocess.Popen([str(FW), "--config", str(conf), "--can", f"udp:127.0.0.1:{fw_port}:{device_port}",
+                           "--mavlink", f"udp:127.0.0.1:{mavlink_port}", "--quiet"],
+                          stderr=subprocess.PIPE, text=True)
+    try:
+        yield AttachedDevice(f"udp:127.0.0.1:{listen_port}:{host_port}"), mavlink_port, proxy
+    finally:
+        fw.terminate()
+        fw.communicate(timeout=10)
+        time.sleep(0.2)
+        proxy.stop()
