@@ -372,7 +372,6 @@ def bench_hil_udp() -> None:
     emit("hil_udp_realtime_factor", r.realtime_factor, f"{r.samples} samples in {r.wall_s:.2f} s, lost {r.lost}; goal >= 500")
 
 
-<<<<<<< HEAD
 def bench_hil_mcu() -> None:
     from .link.hil import HilOptions, run_hil
     from .link.targets import mcu
@@ -392,7 +391,8 @@ def bench_hil_mcu() -> None:
     emit("hil_mcu_realtime_factor", r.realtime_factor, f"{r.samples} samples in {r.wall_s:.1f} s, lost {r.lost}")
     emit_ratio("hil_mcu_over_udp_realtime_ratio", "hil_mcu_realtime_factor", "hil_udp_realtime_factor",
                "the board over SLCAN against the Linux target over UDP, same scenario length, same run")
-=======
+
+
 def bench_hil_proxy() -> None:
     sys.path.insert(0, str(REPO / "tests" / "python"))
     from proxy_support import firmware_behind_proxy
@@ -422,7 +422,6 @@ def bench_hil_rss() -> None:
     emit("hil_rss_mb_per_h", growth,
          f"process tree (CLI, recorder, firmware): {at_1h:.0f} MB at 1 h, peak {v['peak_mb']:.0f} MB over 3 h; "
          f"24 h at that growth (if any): {at_1h + 23 * max(growth, 0.0):.0f} MB (goal: under 300 MB)")
->>>>>>> link-can
 
 
 def bench_hil_vcan() -> None:
@@ -493,13 +492,9 @@ def bench_fuzz() -> None:
 def main() -> int:
     print(f"# rins benchmarks, {time.strftime('%Y-%m-%d %H:%M:%S')}, {os.cpu_count()} cores", flush=True)
     for name, fn in (("core", bench_core), ("align", bench_align), ("sim", bench_sim), ("sil", bench_sil_and_pyins),
-<<<<<<< HEAD
-                     ("sweep", bench_sweep), ("hil_udp", bench_hil_udp), ("hil_mcu", bench_hil_mcu),
-                     ("hil_vcan", bench_hil_vcan), ("calibrate", bench_calibrate), ("fuzz", bench_fuzz)):
-=======
-                     ("hil_udp", bench_hil_udp), ("hil_proxy", bench_hil_proxy), ("hil_rss", bench_hil_rss),
-                     ("hil_vcan", bench_hil_vcan), ("calibrate", bench_calibrate)):
->>>>>>> link-can
+                     ("sweep", bench_sweep), ("hil_udp", bench_hil_udp), ("hil_proxy", bench_hil_proxy),
+                     ("hil_rss", bench_hil_rss), ("hil_mcu", bench_hil_mcu), ("hil_vcan", bench_hil_vcan),
+                     ("calibrate", bench_calibrate), ("fuzz", bench_fuzz)):
         if name in SKIP:
             continue
         fn()

@@ -8,10 +8,10 @@ import json
 import sys
 from pathlib import Path
 
-<<<<<<< HEAD
 from .common import (
     EXIT_CHECK_FAILED,
     EXIT_ENVIRONMENT,
+    EXIT_INTERRUPTED,
     EXIT_OK,
     CliError,
     add_command,
@@ -22,10 +22,6 @@ from .common import (
 )
 
 DEFAULT_GCS = "udp:127.0.0.1:14550"  # where MAVProxy (udpin) and QGroundControl (UDP autoconnect) listen
-=======
-from .common import (EXIT_CHECK_FAILED, EXIT_ENVIRONMENT, EXIT_INTERRUPTED, EXIT_OK, CliError, add_command,
-                     load_scenario, number, prepare_outputs, progress_bar)
->>>>>>> link-can
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -35,11 +31,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", type=Path)
     p.add_argument("--duration", help="override the scenario's duration, e.g. '10 min'")
     p.add_argument("--can", default="udp", help="'udp' (cannelloni on 127.0.0.1, default) or socketcan:IFNAME")
-<<<<<<< HEAD
     p.add_argument("--target", choices=("linux", "mcu"), default="linux",
                    help="linux: build/rins-fw (default); mcu: the image on QEMU's Cortex-M7 board, SLCAN over its "
                         "UART (make mcu; docs/mcu.md)")
-=======
     p.add_argument("--attach", metavar="DEVICE",
                    help="drive a device under test the host does not start: udp:HOST:PORT[:LOCALPORT] (the device "
                         "at HOST:PORT sends to LOCALPORT, default PORT+1) or socketcan:IFNAME; start it with the "
@@ -48,7 +42,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="seconds to wait for the device's hello (default 10; 60 with --attach)")
     p.add_argument("--write-config", type=Path, metavar="FILE",
                    help="write the firmware configuration for the scenario to FILE and exit (for --attach)")
->>>>>>> link-can
     p.add_argument("--window", type=number(1, 1000, "an integer in [1, 1000]", integer=True), default=None,
                    help="samples in flight before waiting for acks (default 128 over UDP, 32 over SocketCAN, "
                         "what the board's receive buffer holds for --target mcu)")
@@ -76,20 +69,21 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def _options(args: argparse.Namespace, samples: int):
     """HilOptions from the command line, every value checked."""
-<<<<<<< HEAD
-    from ..link.hil import BusUnavailable, HilOptions, check_can_transport, check_injections, parse_injection
+    from ..link.hil import (
+        AttachedDevice,
+        BusUnavailable,
+        HilOptions,
+        check_can_transport,
+        check_injections,
+        parse_attach_spec,
+        parse_injection,
+    )
     from ..link.mavlink_monitor import parse_address, parse_gcs_address
     from ..link.signing import KeyFileError, read_key_file
-=======
-    from ..link.hil import (AttachedDevice, BusUnavailable, HilOptions, check_can_transport, check_injections,
-                            parse_attach_spec, parse_injection)
-    from ..link.mavlink_monitor import parse_address
->>>>>>> link-can
 
     try:
         parse_address(args.mavlink)
     except ValueError:
-<<<<<<< HEAD
         raise CliError(f"--mavlink {args.mavlink!r}: expected udpin:HOST:PORT, e.g. udpin:127.0.0.1:14551") from None
     gcs = args.gcs if args.gcs is not None else (DEFAULT_GCS if args.speed == 1 else None)
     if args.no_gcs:
@@ -106,10 +100,7 @@ def _options(args: argparse.Namespace, samples: int):
             raise CliError(f"--mavlink-key {exc}", "see docs/hil.md, MAVLink signing") from None
         except OSError as exc:
             raise CliError(f"--mavlink-key {args.mavlink_key}: {exc.strerror}", "name a readable key file") from None
-=======
-        raise CliError(f"--mavlink {args.mavlink!r}: expected udpin:HOST:PORT, e.g. udpin:127.0.0.1:14550") from None
     device = None
->>>>>>> link-can
     try:
         injections = [parse_injection(x) for x in args.inject]
         check_injections(injections, samples)
@@ -121,16 +112,19 @@ def _options(args: argparse.Namespace, samples: int):
         raise CliError(exc.what, exc.how_to_fix, EXIT_ENVIRONMENT) from None
     except ValueError as exc:
         raise CliError(str(exc)) from None
-<<<<<<< HEAD
     if args.target == "mcu" and args.window is not None:
         from ..link.slcan import max_window
 
         if args.window > max_window():
             raise CliError(f"--window {args.window}: the board's SLCAN receive buffer holds {max_window()} samples",
                            f"use --window {max_window()} or less")
+    if args.target == "mcu" and device is not None:
+        raise CliError("--target mcu and --attach: the board is started by the run", "use one of them")
     return HilOptions(can=args.can, window=args.window, speed=args.speed, mavlink=args.mavlink, gcs=gcs,
-                      mavlink_key=args.mavlink_key, injections=injections, out=args.out, can_log=not args.no_can_log,
-                      on_start=_print_addresses, target=args.target)
+                      mavlink_key=args.mavlink_key, injections=injections, out=args.out,
+                      can_log="off" if args.no_can_log else args.can_log, on_start=_print_addresses,
+                      target=args.target, device=device,
+                      hello_timeout_s=args.hello_timeout or (60.0 if device is not None else 10.0))
 
 
 def _addresses_line(addresses: dict) -> str:
@@ -146,18 +140,8 @@ def _print_addresses(addresses: dict) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..link.hil import HilError, HilRun
-    from ..link.mavlink_monitor import PortInUse
-=======
-    return HilOptions(can=args.can, window=args.window, speed=args.speed, mavlink=args.mavlink,
-                      injections=injections, out=args.out, can_log="off" if args.no_can_log else args.can_log,
-                      device=device,
-                      hello_timeout_s=args.hello_timeout or (60.0 if device is not None else 10.0))
-
-
-def run(args: argparse.Namespace) -> int:
     from ..link.hil import HilError, HilInterrupted, HilRun
->>>>>>> link-can
+    from ..link.mavlink_monitor import PortInUse
 
     s = load_scenario(args.scenario, args.duration)
     if args.write_config is not None:
@@ -179,38 +163,40 @@ def run(args: argparse.Namespace) -> int:
             result = hil_run.run(progress=bar.update)
         except HilError as exc:
             raise CliError(str(exc), "see docs/hil.md", EXIT_ENVIRONMENT) from None
-<<<<<<< HEAD
         except PortInUse as exc:
             raise CliError(f"--mavlink {exc.address}: port {exc.port} is in use",
                            "choose a free one with --mavlink udpin:127.0.0.1:PORT, or leave --mavlink out for an "
                            "ephemeral port", EXIT_ENVIRONMENT) from None
-    navigation = _navigation_summary(s, result)
-    _print_summary(result, navigation)
-    if args.json:
-        summary = result.summary()
-        summary.pop("stream", None)
-        summary["navigation"] = navigation  # the figures every run gives (host/io/navigation.py)
-        summary["firmware"] = {**summary["firmware"], "faults_seen": _faults(result)}
-        args.json.write_text(json.dumps(summary, indent=2, default=str) + "\n")
-=======
         except HilInterrupted as exc:
             result, interrupted = exc.result, True
-    _print_summary(result)
+    navigation = _navigation_summary(s, result)
+    _print_summary(result, navigation)
+    summary = result.summary()
+    summary["navigation"] = navigation  # the figures every run gives (host/io/navigation.py), when kept
+    summary["firmware"] = {**summary["firmware"], "faults_seen": _faults(result)}
     summary_file = args.json if args.json else args.out / "summary.json"
-    summary_file.write_text(json.dumps(result.summary(), indent=2, default=str) + "\n")
+    summary_file.write_text(json.dumps(summary, indent=2, default=str) + "\n")
     if interrupted:
         print(f"rins hil: interrupted at sample {result.samples_sent} of {result.samples}: {result.transport} stopped, "
               f"partial outputs and summary in {args.out}" + (f" and {args.json}" if args.json else ""),
               file=sys.stderr)
         return EXIT_INTERRUPTED
->>>>>>> link-can
     if result.lost != 0:
         print(f"rins hil: {result.lost} samples lost", file=sys.stderr)
         return EXIT_CHECK_FAILED
     return EXIT_OK
 
 
-<<<<<<< HEAD
+def _write_config(s, path: Path) -> int:
+    """--write-config: the configuration an attached firmware must run."""
+    from ..link.hil import HilRun
+
+    prepare_outputs(files={"--write-config": path})
+    path.write_text(HilRun.config_text_for(s))
+    print(f"rins hil: firmware configuration for '{s.name}' written to {path}")
+    return EXIT_OK
+
+
 def _navigation_summary(s, result) -> dict | None:
     """The firmware's MAVLink telemetry (NED, converted to ENU) against the
     truth: the same figures as `rins sil`, at MAVLink's resolution."""
@@ -219,8 +205,9 @@ def _navigation_summary(s, result) -> dict | None:
     from ..io.vocabulary import MAVLINK_RESOLUTION
     from ..sim.trajectory import make_trajectory
 
-    telemetry = telemetry_states(result.stream)
-    if telemetry is None:
+    stream = getattr(result, "stream", None)
+    telemetry = telemetry_states(stream) if stream is not None and stream.messages else None
+    if telemetry is None:  # streamed to disk (a long run): the recorder's maxima only (result.nav_errors)
         return None
     t, estimate = telemetry
     truth = NavStates.from_truth(make_trajectory(s.initial, s.trajectory, s.duration_s + 1.0).state(t))
@@ -237,19 +224,6 @@ def _print_summary(result, navigation: dict | None) -> None:
     from ..io.navigation import format_summary
     from ..io.vocabulary import MAVLINK_RESOLUTION
 
-=======
-def _write_config(s, path: Path) -> int:
-    """--write-config: the configuration an attached firmware must run."""
-    from ..link.hil import HilRun
-
-    prepare_outputs(files={"--write-config": path})
-    path.write_text(HilRun.config_text_for(s))
-    print(f"rins hil: firmware configuration for '{s.name}' written to {path}")
-    return EXIT_OK
-
-
-def _print_summary(result) -> None:
->>>>>>> link-can
     fw = result.firmware
     print(f"{result.scenario}: {result.samples} samples over {result.transport} in {result.wall_s:.2f} s "
           f"({result.realtime_factor:.0f}x real time); MAVLink: {result.telemetry_messages} messages, "
@@ -257,12 +231,20 @@ def _print_summary(result) -> None:
     print(f"  frames: host sent {result.host['frames_sent']}, received {result.host['frames_received']}; "
           f"lost {result.lost}; firmware: IMU received {fw.get('imu_received')}, missing {fw.get('imu_missing')}, "
           f"duplicate {fw.get('imu_duplicate')}, out of order {fw.get('imu_out_of_order')}, "
-<<<<<<< HEAD
-          f"timeouts {fw.get('imu_timeouts')}, encoder stale {fw.get('encoder_stale')}, jumps {fw.get('encoder_jump')}, "
-          f"unknown {fw.get('unknown_frames')}, malformed {fw.get('malformed_frames')}")
+          f"reordered {fw.get('imu_reordered')}, timeouts {fw.get('imu_timeouts')}, encoder stale "
+          f"{fw.get('encoder_stale')}, jumps {fw.get('encoder_jump')}, unknown {fw.get('unknown_frames')}, "
+          f"malformed {fw.get('malformed_frames')}; host: acks {result.host['acks']}, asked again "
+          f"{result.host['ack_requests']}, unknown {result.host['unknown_frames']}")
     print(f"  faults seen: {_faults(result)}")
+    log = result.files.get("can_log")
+    print(f"  candump log: {log}" if log else
+          "  candump log: none (--can-log auto writes it for runs up to an hour; --can-log gz for can.log.gz)")
     if navigation:
         print(f"  navigation vs truth (MAVLink, ENU): {format_summary(navigation, MAVLINK_RESOLUTION)}")
+    elif result.nav_errors:
+        e = result.nav_errors
+        print(f"  navigation vs truth: max |dPe| {e['dPe_max_m']:.2f} m, max |dPn| {e['dPn_max_m']:.2f} m, "
+              f"max |dVe| {e['dVe_max_mps']:.2f} m/s, max |dVn| {e['dVn_max_mps']:.2f} m/s")
     mav = result.mavlink
     if mav:
         print(f"  {_addresses_line(mav['addresses'])}")
@@ -278,19 +260,6 @@ def _print_summary(result) -> None:
         from ..link.hil import format_alignment_from_telemetry
 
         print(format_alignment_from_telemetry(result.scenario, result.alignment))
-=======
-          f"reordered {fw.get('imu_reordered')}, timeouts {fw.get('imu_timeouts')}, encoder stale "
-          f"{fw.get('encoder_stale')}, jumps {fw.get('encoder_jump')}, unknown {fw.get('unknown_frames')}, "
-          f"malformed {fw.get('malformed_frames')}; host: acks {result.host['acks']}, asked again "
-          f"{result.host['ack_requests']}, unknown {result.host['unknown_frames']}")
-    log = result.files.get("can_log")
-    print(f"  candump log: {log}" if log else
-          "  candump log: none (--can-log auto writes it for runs up to an hour; --can-log gz for can.log.gz)")
-    if result.nav_errors:
-        e = result.nav_errors
-        print(f"  navigation vs truth: max |dPe| {e['dPe_max_m']:.2f} m, max |dPn| {e['dPn_max_m']:.2f} m, "
-              f"max |dVe| {e['dVe_max_mps']:.4f} m/s, max |dVn| {e['dVn_max_mps']:.4f} m/s")
->>>>>>> link-can
     for text in result.statustext:
         print(f"  STATUSTEXT: {text}")
     board = fw.get("board")

@@ -189,6 +189,13 @@ class MavlinkMonitor:
         del self._raw[:n]  # the receiving thread only appends: nothing after n is lost
         return taken
 
+    def take_from_gcs(self) -> list[tuple[float, bytes]]:
+        """Removes and returns what the ground station sent (forwarded to the firmware) so far."""
+        n = len(self._from_gcs)
+        taken = self._from_gcs[:n]
+        del self._from_gcs[:n]
+        return taken
+
     @property
     def datagrams(self) -> int:
         return len(self._raw)

@@ -35,3 +35,33 @@ def write_tlog(path: Path, messages: Iterable[tuple[float, bytes]]) -> int:
             f.write(_STAMP.pack(int(t * 1e6)))
             f.write(raw)
     return len(ordered)
+
+
+class TlogWriter:
+    """A tlog written as the datagrams come (a telemetry sink of the HIL
+    run: write(), then close()), one parser for the whole stream, so a
+    message split over two reads of a serial line is kept too; add() appends
+    messages (time, bytes) of the other direction at the end."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self._file = open(path, "wb")
+        self._parser = mavlink2.MAVLink(None)
+        self._parser.robust_parsing = True
+        self.count = 0
+
+    def write(self, timestamp_s: float, datagram: bytes) -> None:
+        stamp = _STAMP.pack(int(timestamp_s * 1e6))
+        for msg in self._parser.parse_buffer(datagram) or []:
+            if msg.get_type() != "BAD_DATA":
+                self._file.write(stamp + bytes(msg.get_msgbuf()))
+                self.count += 1
+
+    def add(self, datagrams: Iterable[tuple[float, bytes]]) -> None:
+        for t, raw in messages_of(datagrams):
+            self._file.write(_STAMP.pack(int(t * 1e6)) + raw)
+            self.count += 1
+
+    def close(self) -> None:
+        if not self._file.closed:
+            self._file.close()

@@ -58,17 +58,7 @@ def assert_bit_identical_to_sil(r, s: sc.Scenario) -> None:
     LOCAL_POSITION_NED field of a HIL run (kept telemetry) equals the SIL run's."""
     sil = sil_telemetry(s, every=10)  # 10 Hz telemetry at 100 Hz
     assert r.telemetry_lost == 0  # not one MAVLink message lost (sequence numbers)
-<<<<<<< HEAD
-    assert_navigation_equals_sil(r.stream, sil, 6000)
-    # the other telemetry is there too
-    for kind in ("HEARTBEAT", "SYS_STATUS", "HIGHRES_IMU", "NAMED_VALUE_FLOAT", "STATUSTEXT", "ESTIMATOR_STATUS"):
-        assert r.stream.of_type(kind), kind
-    assert {m.flags for m in r.stream.of_type("ESTIMATOR_STATUS")} == {1 | 2 | 8 | 16}  # attitude given: good from the start
-    hb = r.stream.of_type("HEARTBEAT")[-1]
-    assert hb.get_srcComponent() == 1 and hb.type == 11 and hb.autopilot == 0  # AUTOPILOT1, SURFACE_BOAT, GENERIC
-    assert hb.system_status == 3  # STANDBY: the run has ended
-    names = {m.name for m in r.stream.of_type("NAMED_VALUE_FLOAT")}
-    assert names == {"tt_angle", "tt_rate"}
+    assert_navigation_equals_sil(r.stream, sil, s.n_steps // 10)
 
 
 def assert_navigation_equals_sil(stream, sil: dict[int, np.void], count: int) -> None:
@@ -79,9 +69,6 @@ def assert_navigation_equals_sil(stream, sil: dict[int, np.void], count: int) ->
     quat = stream.of_type("ATTITUDE_QUATERNION")
     local = stream.of_type("LOCAL_POSITION_NED")
     assert len(att) == len(pos) == len(quat) == len(local) == count
-=======
-    assert len(att) == len(pos) == len(quat) == len(local) == s.n_steps // 10
->>>>>>> link-can
     for m in att:
         t = sil[m.time_boot_ms]
         assert (np.float32(m.roll), np.float32(m.pitch), np.float32(m.yaw)) == (t["roll_rad"], t["pitch_rad"], t["yaw_rad"])
@@ -96,8 +83,6 @@ def assert_navigation_equals_sil(stream, sil: dict[int, np.void], count: int) ->
     for m in local:
         t = sil[m.time_boot_ms]
         assert (np.float32(m.x), np.float32(m.y), np.float32(m.vx), np.float32(m.vy)) == (t["x_m"], t["y_m"], t["vx_m_s"], t["vy_m_s"])
-<<<<<<< HEAD
-=======
 
 
 def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
@@ -112,13 +97,14 @@ def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
     assert 0 < r.host["acks"] <= s.n_steps
     assert_bit_identical_to_sil(r, s)
     # the other telemetry is there too
-    for kind in ("HEARTBEAT", "SYS_STATUS", "HIGHRES_IMU", "NAMED_VALUE_FLOAT", "STATUSTEXT"):
+    for kind in ("HEARTBEAT", "SYS_STATUS", "HIGHRES_IMU", "NAMED_VALUE_FLOAT", "STATUSTEXT", "ESTIMATOR_STATUS"):
         assert r.stream.of_type(kind), kind
+    assert {m.flags for m in r.stream.of_type("ESTIMATOR_STATUS")} == {1 | 2 | 8 | 16}  # attitude given: good from the start
     hb = r.stream.of_type("HEARTBEAT")[-1]
-    assert hb.get_srcComponent() == 200 and hb.type == 18  # MAV_COMP_ID_IMU, ONBOARD_CONTROLLER
+    assert hb.get_srcComponent() == 1 and hb.type == 11 and hb.autopilot == 0  # AUTOPILOT1, SURFACE_BOAT, GENERIC
+    assert hb.system_status == 3  # STANDBY: the run has ended
     names = {m.name for m in r.stream.of_type("NAMED_VALUE_FLOAT")}
     assert names == {"tt_angle", "tt_rate"}
->>>>>>> link-can
 
 
 @pytest.mark.parametrize(

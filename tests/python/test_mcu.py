@@ -362,7 +362,7 @@ def test_qemu_dies_with_the_host_process(tmp_path):
     import sys
 
     script = ("import sys, time; from rins.link.targets.mcu import McuDevice\n"
-              "d = McuDevice(''); d.open(); print(d.board.process.pid, flush=True); time.sleep(60)\n")
+              "d = McuDevice(); d.open(''); print(d.board.process.pid, flush=True); time.sleep(60)\n")
     host = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, cwd=REPO)
     pid = int(host.stdout.readline())
     os.kill(pid, 0)  # QEMU (setpriv execs it: same pid) is running

@@ -186,14 +186,8 @@ def main() -> int:
     verdict: dict = {"ok": False, "parts": {}}
     try:
         verdict["vcan"] = ensure_vcan0()
-<<<<<<< HEAD
-        import numpy as np
-        from test_hil import sil_telemetry
-
-        from rins.link.hil import HilOptions, run_hil
-=======
->>>>>>> link-can
         from rins.sim import scenario as sc
+        from test_hil import sil_telemetry
 
         s = replace(sc.load(REPO / "scenarios" / "paper" / "scheme3.toml"), duration_s=60.0 * minutes)
         sil = sil_telemetry(s, every=10)

@@ -13,12 +13,8 @@ MAVLink); docs/hil.md lists them.
     frames      numpy_dtype, block_frames: the DBC's byte layouts, blocks of frames
     schedule    CommandSchedule: the firmware's turntable commands at fixed steps
     bus         open_bus, Sender: the transport, the python-can Bus, batching
-<<<<<<< HEAD
-    outputs     write_outputs, nav_errors_from_telemetry, alignment_from_telemetry (+ its format)
-=======
     device      FirmwareProcess, AttachedDevice, parse_attach_spec: the device under test
-    outputs     TelemetryRecorder, nav_errors_from_telemetry: outputs streamed to disk
->>>>>>> link-can
+    outputs     TelemetryRecorder, nav_errors_from_telemetry, alignment_from_telemetry (+ its format): outputs streamed to disk
     run         HilOptions, HilRun (one method per phase), run_hil, HilResult
     errors      HilError, BusUnavailable, HilInterrupted
 
@@ -37,17 +33,11 @@ _EXPORTS = {
     "frames": ("ID", "numpy_dtype", "block_frames", "IMU_DTYPE", "ENCODER_DTYPE"),
     "schedule": ("CommandSchedule",),
     "bus": ("open_bus", "Sender", "parse_can_spec", "check_can_transport"),
-<<<<<<< HEAD
-    "outputs": ("write_outputs", "nav_errors_from_telemetry", "alignment_from_telemetry",
-                "format_alignment_from_telemetry"),
-    "run": ("FIRMWARE", "HilOptions", "HilResult", "HilRun", "run_hil", "default_window"),
-    "errors": ("HilError", "BusUnavailable"),
-=======
     "device": ("FirmwareProcess", "AttachedDevice", "parse_attach_spec"),
-    "outputs": ("TelemetryRecorder", "nav_errors_from_telemetry"),
+    "outputs": ("TelemetryRecorder", "nav_errors_from_telemetry", "alignment_from_telemetry",
+                "format_alignment_from_telemetry"),
     "run": ("FIRMWARE", "HilOptions", "HilResult", "HilRun", "run_hil", "default_window", "can_log_mode"),
     "errors": ("HilError", "BusUnavailable", "HilInterrupted"),
->>>>>>> link-can
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_MODULE_OF)  # noqa: PLE0605 -- the lazily imported names, listed once in _MODULE_OF
@@ -67,16 +57,11 @@ if TYPE_CHECKING:
     from .errors import BusUnavailable, HilError, HilInterrupted  # noqa: F401
     from .frames import ENCODER_DTYPE, ID, IMU_DTYPE, block_frames, numpy_dtype  # noqa: F401
     from .injections import INJECTION_KINDS, Injection, InjectionPlan, check_injections, parse_injection  # noqa: F401
-<<<<<<< HEAD
     from .outputs import (  # noqa: F401
+        TelemetryRecorder,
         alignment_from_telemetry,
         format_alignment_from_telemetry,
         nav_errors_from_telemetry,
-        write_outputs,
     )
-    from .run import FIRMWARE, HilOptions, HilResult, HilRun, default_window, run_hil  # noqa: F401
-=======
-    from .outputs import TelemetryRecorder, nav_errors_from_telemetry  # noqa: F401
     from .run import FIRMWARE, HilOptions, HilResult, HilRun, can_log_mode, default_window, run_hil  # noqa: F401
->>>>>>> link-can
     from .schedule import CommandSchedule  # noqa: F401

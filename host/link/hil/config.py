@@ -101,15 +101,10 @@ REORDER_CAPACITY = 256  # FW_REORDER_CAPACITY (firmware/src/app/fw_reorder.h; ch
 def firmware_config_text(scenario: sc.Scenario, initial_encoder_rad: float, imu_timeout_s: float,
                          window: int = 128) -> str:
     """The firmware's key = value configuration for a scenario (fw_config.h):
-<<<<<<< HEAD
-    the same ins_config() the SIL run uses, every double exact (_fmt)."""
-    cfg = ins_config(scenario, initial_encoder_rad)
-=======
-    the same nav_config() the SIL run uses, every double exact (repr).  The
+    the same ins_config() the SIL run uses, every double exact (_fmt).  The
     reorder buffer holds the whole lock-step window (up to its capacity):
     then no reordering within the window can make a sample look missing."""
-    cfg = nav_config(scenario, initial_encoder_rad)
->>>>>>> link-can
+    cfg = ins_config(scenario, initial_encoder_rad)
     lines = [f"# rins-fw configuration for scenario '{scenario.name}' (written by rins hil)"]
     lines += _lines(cfg)
     t = scenario.turntable

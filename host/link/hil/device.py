@@ -125,8 +125,10 @@ class FirmwareProcess:
 
     exits_at_end = True
 
-    def __init__(self, firmware: Path, can_spec: str = "udp", config_dir: Path | None = None):
+    def __init__(self, firmware: Path, can_spec: str = "udp", config_dir: Path | None = None,
+                 mavlink_key: Path | None = None):
         self.firmware = firmware
+        self.mavlink_key = mavlink_key
         self.can_spec = can_spec
         self.config_dir = config_dir
         self.label = f"{firmware.name} on {can_spec}"
@@ -141,7 +143,11 @@ class FirmwareProcess:
         self.bus, fw_can = open_bus(self.can_spec, fw_port)
         self.config_path = self._write_config(config_text)
         cmd = [str(self.firmware), "--config", str(self.config_path), "--can", fw_can,
-               "--mavlink", f"udp:127.0.0.1:{mavlink_port}", "--exit-on-end", "--quiet"]
+               "--mavlink", f"udp:127.0.0.1:{mavlink_port}", "--exit-on-end", "--quiet",
+               # ends with us, however we end (SIGKILL too): no firmware left running with its sockets
+               "--parent-death"]
+        if self.mavlink_key is not None:
+            cmd += ["--mavlink-key", str(self.mavlink_key)]
         # its own process group: a Ctrl-C in the terminal reaches the host,
         # which stops the firmware itself (and writes what the run has)
         self.process = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,

@@ -119,15 +119,26 @@ class TelemetryRecorder:
     the navigation errors; the messages themselves only if keep_messages."""
 
     def __init__(self, s: sc.Scenario, out_dir: Path | None, keep_messages: bool = False,
-                 sinks: list[TelemetrySink] | None = None):
+                 sinks: list[TelemetrySink] | None = None, key: bytes | None = None):
         self.parser = mavlink2.MAVLink(None)
         self.parser.robust_parsing = True
+        self.key = key
+        if key is not None:  # the firmware's signatures checked (and counted): mavlink_monitor's rule
+            self.parser.signing.secret_key = key
+            self.parser.signing.timestamp = 0
+        self.named_ints: dict[str, int] = {}  # the last NAMED_VALUE_INT of each name (sig_unsign, sig_badsig)
         self.stream = ParsedStream()
         self.keep = keep_messages
         self.sinks = list(sinks or [])
         self.counts: dict[str, int] = {}
-        self.texts: list[str] = []
+        self._statustext = ParsedStream()  # STATUSTEXT messages: texts in chunks joined (ParsedStream.texts)
         self.errors = NavErrors(s)
+        # a self-aligned run: the messages its alignment result needs, up to a minute past the plan's end
+        self.s = s
+        self.alignment: dict = {}
+        self._alignment = ParsedStream() if s.self_aligned else None
+        self._alignment_until_ms = (1000.0 * (s.alignment.coarse_time_s + s.alignment.fine_time_s + 60.0)
+                                    if s.self_aligned else 0.0)
         self._last_seq: dict[tuple[int, int], int] = {}
         self._attitudes: OrderedDict[int, object] = OrderedDict()
         self._pending_positions: list = []
@@ -145,6 +156,18 @@ class TelemetryRecorder:
     @property
     def messages(self) -> int:
         return sum(self.counts.values())
+
+    @property
+    def texts(self) -> list[str]:
+        return self._statustext.texts()
+
+    @property
+    def signatures(self) -> dict:
+        """With a key: the firmware's messages correctly, wrongly and not signed."""
+        if self.key is None:
+            return {}
+        g = self.parser.signing
+        return {"good": g.goodsig_count, "bad": g.badsig_count, "unsigned": g.unsigned_count}
 
     def feed(self, datagrams: list[tuple[float, bytes, tuple]]) -> None:
         positions, attitudes = [], []
@@ -170,7 +193,13 @@ class TelemetryRecorder:
                     attitudes.append(msg)
                     self._attitudes[msg.time_boot_ms] = msg
                 elif kind == "STATUSTEXT":
-                    self.texts.append(msg.text)
+                    self._statustext.messages.append(msg)
+                elif kind == "NAMED_VALUE_INT":
+                    self.named_ints[msg.name] = msg.value
+                if self._alignment is not None and kind in ("ESTIMATOR_STATUS", "NAMED_VALUE_FLOAT", "ATTITUDE"):
+                    t_ms = msg.time_usec / 1000.0 if kind == "ESTIMATOR_STATUS" else msg.time_boot_ms
+                    if t_ms <= self._alignment_until_ms:
+                        self._alignment.messages.append(msg)
         self.errors.add_positions(positions)
         self.errors.add_attitudes(attitudes)
         self._write_rows(positions)
@@ -199,6 +228,8 @@ class TelemetryRecorder:
         """Writes what is left; truth.csv up to truth_until_s (default: as far
         as the telemetry went).  Returns the stream (messages if kept)."""
         self._write_rows([], final=True)
+        if self._alignment is not None:
+            self.alignment = alignment_from_telemetry(self.s, self._alignment)
         if self.truth is not None:
             if truth_until_s is not None:
                 self.truth.advance(truth_until_s)
@@ -218,7 +249,6 @@ def nav_errors_from_telemetry(s: sc.Scenario, stream) -> dict:
     return errors.summary()
 
 
-<<<<<<< HEAD
 ESTIMATOR_ATTITUDE = 1  # ESTIMATOR_STATUS_FLAGS: the attitude estimate is good (the firmware's NAV)
 
 
@@ -307,25 +337,14 @@ def format_alignment_from_telemetry(name: str, a: dict) -> str:
     return "\n".join(lines)
 
 
-def _write_telemetry_csv(path: Path, stream) -> None:
-    """One row per GLOBAL_POSITION_INT with the ATTITUDE of the same time."""
-    att = {m.time_boot_ms: m for m in stream.of_type("ATTITUDE")}
-    with open(path, "w") as f:
-        f.write("time_s,lat_deg,lon_deg,alt_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,yaw_deg\n")
-        for m in stream.of_type("GLOBAL_POSITION_INT"):
-            a = att.get(m.time_boot_ms)
-            rpy = (math.degrees(a.roll), math.degrees(a.pitch), math.degrees(a.yaw)) if a else (math.nan,) * 3
-            f.write(f"{m.time_boot_ms / 1000:.3f},{m.lat / 1e7:.7f},{m.lon / 1e7:.7f},{m.alt / 1000:.3f},"
-                    f"{m.vx / 100:.2f},{m.vy / 100:.2f},{m.vz / 100:.2f},{rpy[0]:.6f},{rpy[1]:.6f},{rpy[2]:.6f}\n")
-=======
 def _recorder_main() -> None:
     """The recorder process (python -m rins.link.hil.outputs): on stdin a
     pickled (scenario, out_dir), then pickled batches of datagrams, then
     ("close", truth_until_s); on stdout a pickled summary."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C is the run's to handle: it closes us
     source, sink = sys.stdin.buffer, sys.stdout.buffer
-    scenario, out_dir = pickle.load(source)
-    recorder = TelemetryRecorder(scenario, out_dir)
+    scenario, out_dir, key = pickle.load(source)
+    recorder = TelemetryRecorder(scenario, out_dir, key=key)
     truth_until = None
     while True:
         try:
@@ -338,9 +357,10 @@ def _recorder_main() -> None:
         recorder.feed(item)
     stream = recorder.close(truth_until)
     pickle.dump({"messages": recorder.messages, "texts": recorder.texts, "lost": stream.lost,
-                 "bad_data": stream.bad_data, "errors": recorder.errors.summary(), "files": recorder.files}, sink)
+                 "bad_data": stream.bad_data, "errors": recorder.errors.summary(), "files": recorder.files,
+                 "alignment": recorder.alignment, "signatures": recorder.signatures,
+                 "named_ints": recorder.named_ints}, sink)
     sink.flush()
->>>>>>> link-can
 
 
 class _Errors:
@@ -355,13 +375,17 @@ class RecorderProcess:
     """TelemetryRecorder in a process of its own (same interface: feed,
     close, messages, texts, errors, files); the sinks stay here."""
 
-    def __init__(self, s: sc.Scenario, out_dir: Path | None, sinks: list[TelemetrySink] | None = None):
+    def __init__(self, s: sc.Scenario, out_dir: Path | None, sinks: list[TelemetrySink] | None = None,
+                 key: bytes | None = None):
         self.process = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,
                                         stdout=subprocess.PIPE)
-        pickle.dump((s, out_dir), self.process.stdin)
+        pickle.dump((s, out_dir, key), self.process.stdin)
         self.sinks = list(sinks or [])
         self.messages = 0
         self.texts: list[str] = []
+        self.alignment: dict = {}
+        self.signatures: dict = {}
+        self.named_ints: dict[str, int] = {}
         self.errors = _Errors({})
         self.files: dict[str, str] = {}
         if out_dir is not None:
@@ -389,6 +413,7 @@ class RecorderProcess:
         self.messages, self.texts = summary["messages"], summary["texts"]
         self.errors = _Errors(summary["errors"])
         self.files = summary["files"]
+        self.alignment, self.signatures, self.named_ints = summary["alignment"], summary["signatures"], summary["named_ints"]
         stream.lost, stream.bad_data = summary["lost"], summary["bad_data"]
         for sink in self.sinks:
             sink.close()

@@ -35,22 +35,15 @@ from ...sim.simulation import Simulation
 from ...sim.turntable import Command
 from .. import dbc
 from ..mavlink_monitor import MavlinkMonitor
-<<<<<<< HEAD
 from ..signing import read_key_file
-from .bus import Sender, free_udp_port, open_bus
-=======
+from ..tlog import TlogWriter
 from .bus import Sender
->>>>>>> link-can
 from .config import firmware_config_text
 from .device import AttachedDevice, FirmwareProcess
 from .errors import HilError, HilInterrupted
 from .frames import ACK_REQUEST, ID, RUN_END, RUN_START, block_frames, jumped_encoder_frame
 from .injections import Injection, InjectionPlan, check_injections, spec_of
-<<<<<<< HEAD
-from .outputs import alignment_from_telemetry, nav_errors_from_telemetry, write_outputs
-=======
 from .outputs import RecorderProcess, TelemetryRecorder, TelemetrySink
->>>>>>> link-can
 from .schedule import CommandSchedule
 
 REPO = Path(__file__).resolve().parents[3]
@@ -78,18 +71,14 @@ class HilOptions:
     imu_timeout_s: float = 1.0  # the firmware's: a loaded machine stalls a process for tenths of a second
     firmware: Path = FIRMWARE
     progress: object = None  # callable(n_steps)
-<<<<<<< HEAD
-    ack_timeout_s: float = 10.0
-    target: str = "linux"  # "linux" (build/rins-fw) or "mcu" (QEMU mps2-an500, SLCAN: host/link/targets/mcu.py)
-    mcu_icount: bool = True  # mcu: QEMU -icount shift=0, the board's clock counts instructions
-=======
     ack_timeout_s: float = 10.0  # no acknowledgement progress for this long: the run fails
     ack_retry_s: float = 1.0  # no progress for this long: ask for an acknowledgement again
     hello_timeout_s: float = HELLO_TIMEOUT_S
-    device: object = None  # a device (device.py); default: build/rins-fw started on `can`
+    device: object = None  # a device (device.py); default: build/rins-fw started on `can` (or the board, target mcu)
     keep_telemetry: bool = False  # keep every MAVLink message in result.stream (tests); off: streamed to disk only
-    telemetry_sinks: list[TelemetrySink] = field(default_factory=list)  # e.g. a tlog writer
->>>>>>> link-can
+    telemetry_sinks: list[TelemetrySink] = field(default_factory=list)  # more writers of the datagrams
+    target: str = "linux"  # "linux" (build/rins-fw) or "mcu" (QEMU mps2-an500, SLCAN: host/link/targets/mcu.py)
+    mcu_icount: bool = True  # mcu: QEMU -icount shift=0, the board's clock counts instructions
 
 
 def default_window(can_spec: str, target: str = "linux") -> int:
@@ -126,14 +115,11 @@ class HilResult:
     nav_errors: dict
     commands: list
     files: dict
-<<<<<<< HEAD
     mavlink: dict = field(default_factory=dict)  # addresses, forwarding, signing counts
     alignment: dict = field(default_factory=dict)  # self-aligned runs: outputs.alignment_from_telemetry
-=======
     can_log: str = "off"
     interrupted: bool = False
     samples_sent: int = 0
->>>>>>> link-can
 
     def summary(self) -> dict:
         summary = self.__dict__.copy()
@@ -146,34 +132,24 @@ class HilRun:
     turntable on the host, the telemetry into a MAVLink monitor."""
 
     def __init__(self, scenario: sc.Scenario, options: HilOptions):
-<<<<<<< HEAD
-        o = replace(options, window=options.window or default_window(options.can, options.target))
-        self.latency = o.latency if o.latency is not None else o.block + o.window + 1
-        if self.latency < o.block + o.window + 1:
-            raise ValueError(f"latency {self.latency} steps is below block + window + 1 = {o.block + o.window + 1}")
-        if o.target == "mcu":
-            from ..targets.mcu import qemu_available
-
-            missing = qemu_available()
-            if missing is not None:
-                raise FileNotFoundError(missing)
-        elif not o.firmware.exists():
-=======
         device = options.device
-        o = replace(options, window=options.window or default_window(
-            options.can if device is None or not isinstance(device, AttachedDevice) else str(device.spec)))
+        spec = options.can if device is None or not isinstance(device, AttachedDevice) else str(device.spec)
+        o = replace(options, window=options.window or default_window(spec, options.target))
         self.latency = o.latency if o.latency is not None else o.block + o.window + 1
         if self.latency < o.block + o.window + 1:
             raise ValueError(f"latency {self.latency} steps is below block + window + 1 = {o.block + o.window + 1}")
-        if device is None and not o.firmware.exists():
->>>>>>> link-can
+        if device is None and o.target == "mcu":
+            from ..targets.mcu import McuDevice
+
+            device = McuDevice(icount=o.mcu_icount, console_log=(o.out / "console.log") if o.out is not None else None)
+        elif device is None and not o.firmware.exists():
             raise FileNotFoundError(f"{o.firmware} not found: run 'make all'")
         if scenario.turntable.encoder_delay_s < 0:
             raise ValueError("HIL needs turntable.encoder_delay >= 0 (a reading latched after the first sample "
                              "would depend on the firmware's first command before it is known)")
         check_injections(o.injections, scenario.n_steps)
         self.s, self.o = scenario, o
-        self.device = device if device is not None else FirmwareProcess(o.firmware, o.can, o.out)
+        self.device = device if device is not None else FirmwareProcess(o.firmware, o.can, o.out, o.mavlink_key)
         self.can_log = can_log_mode(o.can_log, scenario.duration_s) if o.out is not None else "off"
         self.plan = InjectionPlan(o.injections)
         self.schedule = CommandSchedule(scenario, self.latency)
@@ -198,18 +174,11 @@ class HilRun:
         self.monitor: MavlinkMonitor | None = None
         self.bus: can.BusABC | None = None
         self.logger: can.Listener | None = None
-<<<<<<< HEAD
-        self.firmware: subprocess.Popen | None = None
-        self.device = None  # the target's device (--target mcu), which owns bus, monitor and process
-        self.config_path: Path | None = None
-=======
->>>>>>> link-can
         self.sender: Sender | None = None
         self.recorder: TelemetryRecorder | None = None
         self.progress = o.progress
-<<<<<<< HEAD
         self.key = read_key_file(o.mavlink_key) if o.mavlink_key is not None else None
-=======
+        self.tlog: TlogWriter | None = None
         self.interrupted = False
         self._end_sent = False
         self._status_after_end = False
@@ -221,7 +190,6 @@ class HilRun:
         attached device must be started with)."""
         sim = Simulation(scenario, chunk_steps=128)
         return firmware_config_text(scenario, sim.initial_encoder_rad, imu_timeout_s, window)
->>>>>>> link-can
 
     # ------------------------------------------------------------ the run
 
@@ -249,63 +217,26 @@ class HilRun:
     def open_device(self) -> None:
         """Opens the monitor, the outputs and the device (started, for build/rins-fw)."""
         o = self.o
-<<<<<<< HEAD
-        if o.target == "mcu":
-            self._start_device()
-            return
-        self.monitor = MavlinkMonitor(o.mavlink, gcs=o.gcs, key=self.key)
-        fw_port = free_udp_port() if o.can == "udp" else None
-        self.bus, fw_can = open_bus(o.can, fw_port)
-=======
-        self.monitor = MavlinkMonitor(o.mavlink)
->>>>>>> link-can
+        own_monitor = getattr(self.device, "has_own_monitor", False)  # the board's MAVLink is its serial line
+        if not own_monitor:
+            self.monitor = MavlinkMonitor(o.mavlink, gcs=o.gcs, key=self.key)
+        sinks = list(o.telemetry_sinks)
         if o.out is not None:
             o.out.mkdir(parents=True, exist_ok=True)
-        self.recorder = (TelemetryRecorder(self.s, o.out, keep_messages=True, sinks=o.telemetry_sinks)
-                         if o.keep_telemetry else RecorderProcess(self.s, o.out, sinks=o.telemetry_sinks))
+            self.tlog = TlogWriter(o.out / "telemetry.tlog")  # both directions, streamed (MAVProxy's format)
+            sinks.append(self.tlog)
+        self.recorder = (TelemetryRecorder(self.s, o.out, keep_messages=True, sinks=sinks, key=self.key)
+                         if o.keep_telemetry else RecorderProcess(self.s, o.out, sinks=sinks, key=self.key))
         config_text = firmware_config_text(self.s, self.sim.initial_encoder_rad, o.imu_timeout_s, o.window)
         if o.out is not None and not isinstance(self.device, FirmwareProcess):
             (o.out / "rins-fw.conf").write_text(config_text)  # what the attached device should be running
-        self.device.open(config_text, self.monitor.port)
+        self.device.open(config_text, 0 if own_monitor else self.monitor.port)
+        if own_monitor:
+            self.monitor = self.device.monitor
         self.bus = self.device.bus
         if self.can_log != "off":
             self.logger = can.Logger(str(o.out / ("can.log.gz" if self.can_log == "gz" else "can.log")))
         self.sender = Sender(self.bus, self.logger)
-<<<<<<< HEAD
-        cmd = [str(o.firmware), "--config", str(self.config_path), "--can", fw_can,
-               "--mavlink", f"udp:127.0.0.1:{self.monitor.port}", "--exit-on-end", "--quiet"]
-        if o.mavlink_key is not None:
-            cmd += ["--mavlink-key", str(o.mavlink_key)]
-        self.firmware = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-    def _start_device(self) -> None:
-        """--target mcu: the board in QEMU provides the bus (SLCAN), the MAVLink
-        monitor and the supervised process (host/link/targets/mcu.py)."""
-        from ..targets.mcu import McuDevice
-
-        o = self.o
-        if o.out is not None:
-            o.out.mkdir(parents=True, exist_ok=True)
-        self.config_path = self._write_config()
-        self.device = McuDevice(self.config_path.read_text(), icount=o.mcu_icount,
-                                console_log=(o.out / "console.log") if o.out is not None else None)
-        self.device.open()
-        self.bus, self.monitor, self.firmware = self.device.bus, self.device.monitor, self.device.process
-        self.logger = can.Logger(str(o.out / "can.log")) if (o.out is not None and o.can_log) else None
-        self.sender = Sender(self.bus, self.logger)
-
-    def _write_config(self) -> Path:
-        text = self.config_text
-        if self.o.out is not None:
-            path = self.o.out / "rins-fw.conf"
-            path.write_text(text)
-            return path
-        handle, name = tempfile.mkstemp(prefix="rins-fw-", suffix=".conf")
-        with os.fdopen(handle, "w") as f:
-            f.write(text)
-        return Path(name)
-=======
->>>>>>> link-can
 
     def _announce(self) -> None:
         """Tells on_start every MAVLink address in use (the firmware's once it has sent)."""
@@ -402,82 +333,38 @@ class HilRun:
         transport_stats = getattr(self.bus, "stats", None)
         if transport_stats is not None:
             self.host["transport"] = {k: v for k, v in transport_stats.__dict__.items() if not k.startswith("_")}
-<<<<<<< HEAD
-        if self.device is not None:
+        if self.device is not None and hasattr(self.device, "report"):
             firmware_counters["board"] = self.device.report()
-        result = HilResult(
-            scenario=s.name, transport="slcan" if self.device is not None else o.can, samples=s.n_steps, wall_s=self.wall_s,
-            realtime_factor=(s.n_steps * s.step_s / self.wall_s) if self.wall_s > 0 else float("inf"),
-=======
         simulated_s = self.samples_sent * s.step_s
         files = dict(self.recorder.files)
         if self.logger is not None:
             files["can_log"] = str(self.o.out / ("can.log.gz" if self.can_log == "gz" else "can.log"))
+        if self.tlog is not None:
+            files["tlog"] = str(self.tlog.path)
         if self.o.out is not None:
             files["firmware_config"] = str(self.o.out / "rins-fw.conf")
         result = HilResult(
             scenario=s.name, transport=self.device.label, samples=s.n_steps, wall_s=self.wall_s,
             realtime_factor=(simulated_s / self.wall_s) if self.wall_s > 0 else float("inf"),
->>>>>>> link-can
             host=self.host, firmware=firmware_counters, lost=lost,
             telemetry_messages=self.recorder.messages, telemetry_lost=stream.lost, statustext=self.recorder.texts,
             nav_errors=self.recorder.errors.summary(),
             commands=[{"step": k, "mode": c.mode, "rate_rad_s": c.rate_rad_s, "angle_rad": c.angle_rad}
                       for k, c in self.schedule.applied],
-<<<<<<< HEAD
-            files=self._files(stream),
-            mavlink=self._mavlink_summary(stream),
+            files=files, can_log=self.can_log, interrupted=self.interrupted, samples_sent=self.samples_sent,
+            mavlink=self._mavlink_summary(stream), alignment=self.recorder.alignment,
         )
-        result.alignment = alignment_from_telemetry(s, stream)
-        result.stream = stream  # for tests: the parsed MAVLink messages
+        result.stream = stream  # the parsed MAVLink messages, with keep_telemetry
         return result
 
     def _mavlink_summary(self, stream) -> dict:
         summary = {"addresses": self.monitor.addresses(), "forwarded": dict(self.monitor.forwarded),
                    "out_of_order": stream.out_of_order}
         if self.key is not None:
-            summary["signatures"] = stream.signatures
-            summary["firmware_rejected"] = {"unsigned": stream.last_named_int("sig_unsign") or 0,
-                                            "bad_signature": stream.last_named_int("sig_badsig") or 0}
+            summary["signatures"] = self.recorder.signatures
+            summary["firmware_rejected"] = {"unsigned": self.recorder.named_ints.get("sig_unsign", 0),
+                                            "bad_signature": self.recorder.named_ints.get("sig_badsig", 0)}
         return summary
-
-    def _files(self, stream) -> dict:
-        out_dir = self.o.out
-        if out_dir is None:
-            self.config_path.unlink(missing_ok=True)
-            return {}
-        files = write_outputs(out_dir, self.s, stream)
-        self.monitor.write_tlog(out_dir / "telemetry.tlog")
-        files["tlog"] = str(out_dir / "telemetry.tlog")
-        files["firmware_config"] = str(self.config_path)
-        if self.logger is not None:
-            files["can_log"] = str(out_dir / "can.log")
-        return files
-
-    def _discard(self) -> None:
-        """After a failure: the monitor closed, a temporary configuration removed."""
-        if self.monitor is not None:
-            self.monitor.close()
-        if self.o.out is None and self.config_path is not None:
-            self.config_path.unlink(missing_ok=True)
-
-    def _stop_firmware(self) -> None:
-        if self.device is not None:  # bus, monitor and QEMU, in that order
-            self.device.close()
-            self.bus = None
-        if self.firmware is not None and self.firmware.poll() is None:
-            self.firmware.terminate()
-            try:
-                self.firmware.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self.firmware.kill()
-        if self.bus is not None:
-            self.bus.shutdown()
-=======
-            files=files, can_log=self.can_log, interrupted=self.interrupted, samples_sent=self.samples_sent,
-        )
-        result.stream = stream  # the parsed MAVLink messages, with keep_telemetry
-        return result
 
     def _close(self, failed: bool) -> None:
         """The device stopped and closed, the monitor's last datagrams taken
@@ -486,13 +373,14 @@ class HilRun:
             return
         self._closed = True
         self.device.close()
->>>>>>> link-can
         if self.logger is not None:
             self.logger.stop()
         if self.monitor is not None:
             time.sleep(0.1)  # the last telemetry datagrams
             if self.recorder is not None:
                 self.recorder.feed(self.monitor.take())
+            if self.tlog is not None:
+                self.tlog.add(self.monitor.take_from_gcs())  # the ground station's side, after the firmware's
             self.monitor.close()
         if failed and self.recorder is not None:
             self.recorder.close()
@@ -515,25 +403,6 @@ class HilRun:
         an ack after ack_retry_s without progress; fails after ack_timeout_s
         without progress (or when the device exits)."""
         o = self.o
-<<<<<<< HEAD
-        deadline = time.monotonic() + o.ack_timeout_s
-        while seq - self.last_ack > o.window:
-            self.sender.flush()
-            before = self.last_ack
-            # pump returns after the first frame, which may be an older one
-            # (a hello still queued on a serial line): wait on to the deadline
-            self.pump(max(0.0, deadline - time.monotonic()))
-            if self.last_ack != before:
-                deadline = time.monotonic() + o.ack_timeout_s
-            elif seq - self.last_ack > o.window and time.monotonic() >= deadline:
-                if self.firmware.poll() is not None:
-                    raise HilError(f"rins-fw exited: {self.firmware.stderr.read().strip()}")
-                if any(k in self.plan.drop_imu for k in range(self.last_ack + 1, seq)):
-                    # the last samples of the window were dropped on purpose:
-                    # no ack can come for them; go on
-                    break
-                raise HilError(f"no acknowledgement for {o.ack_timeout_s} s (last acked {self.last_ack}, sent {seq - 1})")
-=======
         self.sender.flush()
         last_progress = asked = time.monotonic()
         while self.last_ack < target:
@@ -565,7 +434,6 @@ class HilRun:
                 raise HilError(f"turntable commands missing for {self.o.ack_timeout_s:g} s: FW_ACK({self.last_ack}) "
                                f"counts {self.last_ack_commands}, {self.step_commands % 65536} received")
         self.schedule.known_through = max(self.schedule.known_through, self.commands_known_ack + self.latency)
->>>>>>> link-can
 
     def _simulate_block(self, first: int) -> tuple[list[bytes], list[bytes]]:
         """IMU_SAMPLE and TT_ENCODER payloads of the next block of samples."""

@@ -256,21 +256,31 @@ class QemuProcess:
 
 
 class McuDevice:
-    """The board as a HIL device: boots QEMU with `config_text`, connects the
-    SLCAN Bus to UART0 and a MAVLink monitor to UART1, waits for the banner."""
+    """The board as a HIL device (host/link/hil/device.py's protocol): boots
+    QEMU with the configuration, connects the SLCAN Bus to UART0 and a
+    MAVLink monitor to UART1 (its own: has_own_monitor), waits for the banner.
+    The firmware on the board serves runs one after the other: it does not
+    exit at the end of one."""
 
-    def __init__(self, config_text: str, icount: bool = True, console_log: Path | None = None):
+    exits_at_end = False
+    has_own_monitor = True
+    label = "rins-fw-m7 on QEMU mps2-an500 (SLCAN)"
+
+    def __init__(self, icount: bool = True, console_log: Path | None = None):
         missing = qemu_available()
         if missing is not None:
             raise FileNotFoundError(missing)
-        self.board = QemuBoard(config_text=config_text, icount=icount, console_log=console_log)
+        self.icount = icount
+        self.console_log = console_log
+        self.board: QemuBoard | None = None
         self.bus: can.BusABC | None = None
         self.monitor: TcpMavlinkMonitor | None = None
-        self.process = QemuProcess(self.board)
+        self.process: QemuProcess | None = None
         self.window = slcan.max_window()
 
-    def open(self) -> None:
-        b = self.board
+    def open(self, config_text: str, mavlink_port: int = 0) -> None:  # noqa: ARG002 (UART1 is its MAVLink)
+        self.board = b = QemuBoard(config_text=config_text, icount=self.icount, console_log=self.console_log)
+        self.process = QemuProcess(b)
         try:
             b.start()
             self.bus = slcan.open_slcan_bus(f"socket://127.0.0.1:{b.next_port()}")
@@ -281,8 +291,25 @@ class McuDevice:
             self.close()
             raise
 
+    def exit_code(self) -> int | None:
+        return None if self.process is None else self.process.poll()
+
+    def pid(self) -> int | None:
+        return None
+
+    def diagnostics(self) -> str:
+        if self.board is None:
+            return ""
+        return self.board.panic() or self.board.stderr_text()
+
+    def stop(self) -> None:
+        if self.board is not None:
+            self.board.stop()
+
     def report(self) -> dict:
         """The firmware's run report (console), with the CPU figures worked out."""
+        if self.board is None:
+            return {}
         report = parse_report(self.board.console_lines())
         cpu, run = report.get("cpu"), report.get("run")
         if cpu and run and run.get("steps"):
@@ -303,7 +330,9 @@ class McuDevice:
             self.bus = None
         if self.monitor is not None:
             self.monitor.close()
-        self.board.stop()
+            self.monitor = None
+        if self.board is not None:
+            self.board.stop()
 
 
 # ---------------------------------------------------------------- benchmark
