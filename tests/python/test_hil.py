@@ -293,7 +293,7 @@ def test_self_aligned_hil_run_equals_sil_to_the_bit():
     (ESTIMATOR_STATUS, NAMED_VALUE_FLOAT) equal to the SIL status in
     MAVLink's units (converted here), the phases where the plan puts them."""
     s = short_alignment(30.0, 60.0, 30.0)  # NAV at 90 s by the plan (no thresholds)
-    r = run_hil(s, HilOptions(can_log=False))
+    r = run_hil(s, HilOptions(can_log=False, keep_telemetry=True))
     assert r.lost == 0 and r.telemetry_lost == 0 and r.firmware["exit_code"] == 0
     solutions, statuses = sil_ins(s, every=10)
     assert_navigation_equals_sil(r.stream, by_time(solutions, s), 1200)
@@ -376,12 +376,15 @@ def test_calibrated_hil_run_equals_sil_to_the_bit(tmp_path):
     file's measurement matrices (MATRIX form in its configuration) and
     navigates as SIL does, to the bit."""
     s = _calibrated_scenario(tmp_path)
-    r = run_hil(s, HilOptions(can_log=False, out=tmp_path / "hil"))
+    r = run_hil(s, HilOptions(can_log=False, out=tmp_path / "hil", keep_telemetry=True))
     assert r.lost == 0 and r.firmware["exit_code"] == 0
     conf = (tmp_path / "hil" / "rins-fw.conf").read_text()
     assert "gyro.form = matrix" in conf and "accel.form = matrix" in conf
     k = s.navigation.calibration_file.gyro.measurement_matrix
-    assert "gyro.measurement_matrix = " + ", ".join(repr(float(x)) for x in k.ravel()) in conf
+    line = next(x for x in conf.splitlines() if x.startswith("gyro.measurement_matrix = "))
+    # each double exactly: a decimal or a C99 hex float, as strtod reads both (fw_number.h on the board)
+    written = [float.fromhex(v) if "0x" in v else float(v) for v in line.partition(" = ")[2].split(", ")]
+    assert written == [float(x) for x in k.ravel()]
     solutions, _ = sil_ins(s, every=10)
     assert_navigation_equals_sil(r.stream, by_time(solutions, s), 1200)
     # and it is not the drawing's navigation

@@ -87,9 +87,9 @@ def assert_stream_equals_sil(stream, s: sc.Scenario) -> int:
 @pytest.mark.slow
 def test_ten_minutes_on_the_mcu_lose_nothing_and_equal_sil_to_the_bit():
     s = paper(600.0)
-    r = run_hil(s, HilOptions(can_log=False, target="mcu", mcu_icount=False))
+    r = run_hil(s, HilOptions(can_log=False, target="mcu", mcu_icount=False, keep_telemetry=True))
     fw, board = r.firmware, r.firmware["board"]
-    assert r.lost == 0 and r.transport == "slcan"
+    assert r.lost == 0 and r.transport.startswith("slcan")
     assert fw["imu_received"] == s.n_steps and fw["steps"] == s.n_steps
     assert fw["imu_missing"] == 0 and fw["imu_duplicate"] == 0 and fw["imu_out_of_order"] == 0
     assert fw["exit_code"] == 0 and r.host["last_ack"] == s.n_steps
@@ -118,6 +118,7 @@ def test_injected_faults_are_detected_on_the_mcu_as_on_linux(fault):
     # one; elsewhere a long one, so that a stall of a loaded machine is no fault.
     late = fault.startswith("late-imu")
     runs = {target: run_hil(s, HilOptions(can_log=False, target=target, mcu_icount=False, imu_timeout_s=0.3 if late else 5.0,
+                                          keep_telemetry=True,
                                           injections=[parse_injection(fault)]))
             for target in ("linux", "mcu")}
     linux, board = runs["linux"], runs["mcu"]
@@ -125,7 +126,10 @@ def test_injected_faults_are_detected_on_the_mcu_as_on_linux(fault):
         counters = tuple(k for k in counters if k != "imu_timeouts")
         assert board.firmware["imu_timeouts"] >= 1 and linux.firmware["imu_timeouts"] >= 1
     assert {k: board.firmware[k] for k in counters} == {k: linux.firmware[k] for k in counters}
-    assert board.firmware["faults_seen"] != 0
+    if fault.startswith("reorder-imu"):  # absorbed by the reorder buffer: counted, no fault (docs/can.md)
+        assert board.firmware["imu_reordered"] == linux.firmware["imu_reordered"] >= 1
+    else:
+        assert board.firmware["faults_seen"] != 0
     # the same announcements, apart from each target's own start and stop lines (the Linux
     # process says why it stopped: "stopped: ..."; the board does not stop)
     def app_texts(texts):
@@ -133,9 +137,10 @@ def test_injected_faults_are_detected_on_the_mcu_as_on_linux(fault):
 
     assert app_texts(board.statustext) == app_texts(linux.statustext)
     assert board.nav_errors == linux.nav_errors  # the same solution, so the same errors against the truth
-    health = [m.onboard_control_sensors_health != m.onboard_control_sensors_present
+    # a sensor present but not healthy (the geofence bit is healthy without being present: none, none breached)
+    health = [(m.onboard_control_sensors_present & ~m.onboard_control_sensors_health) != 0
               for m in board.stream.of_type("SYS_STATUS")]
-    assert any(health)
+    assert any(health) != fault.startswith("reorder-imu")  # a fault shows in SYS_STATUS; an absorbed reordering not
 
 
 def test_core_on_the_m7_equals_the_sil_library_bit_for_bit():
@@ -343,7 +348,7 @@ def test_cli_runs_the_board_and_writes_console_can_log_and_summary(tmp_path):
     assert proc.returncode == 0, proc.stderr + proc.stdout
     assert "over slcan" in proc.stdout and "instructions per step" in proc.stdout
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["lost"] == 0 and summary["samples"] == 500 and summary["transport"] == "slcan"
+    assert summary["lost"] == 0 and summary["samples"] == 500 and summary["transport"].startswith("slcan")
     console = (out / "console.log").read_text()
     assert console.startswith("rins-fw-m7 on mps2-an500") and "run: steps=500 " in console
     imu = [f for f in __import__("can").LogReader(str(out / "can.log")) if f.arbitration_id == 0x100 and not f.is_rx]

@@ -264,7 +264,7 @@ class McuDevice:
 
     exits_at_end = False
     has_own_monitor = True
-    label = "rins-fw-m7 on QEMU mps2-an500 (SLCAN)"
+    label = "slcan: rins-fw-m7 on QEMU mps2-an500"
 
     def __init__(self, icount: bool = True, console_log: Path | None = None):
         missing = qemu_available()
@@ -277,6 +277,7 @@ class McuDevice:
         self.monitor: TcpMavlinkMonitor | None = None
         self.process: QemuProcess | None = None
         self.window = slcan.max_window()
+        self._stopped = False
 
     def open(self, config_text: str, mavlink_port: int = 0) -> None:  # noqa: ARG002 (UART1 is its MAVLink)
         self.board = b = QemuBoard(config_text=config_text, icount=self.icount, console_log=self.console_log)
@@ -292,7 +293,12 @@ class McuDevice:
             raise
 
     def exit_code(self) -> int | None:
-        return None if self.process is None else self.process.poll()
+        """None while QEMU runs; 0 once the host stopped it (a clean stop, as
+        asked: the firmware itself never exits); QEMU's status otherwise."""
+        if self.process is None:
+            return None
+        code = self.process.poll()
+        return 0 if code is not None and self._stopped else code
 
     def pid(self) -> int | None:
         return None
@@ -303,6 +309,7 @@ class McuDevice:
         return self.board.panic() or self.board.stderr_text()
 
     def stop(self) -> None:
+        self._stopped = True
         if self.board is not None:
             self.board.stop()
 
@@ -331,8 +338,7 @@ class McuDevice:
         if self.monitor is not None:
             self.monitor.close()
             self.monitor = None
-        if self.board is not None:
-            self.board.stop()
+        self.stop()
 
 
 # ---------------------------------------------------------------- benchmark
