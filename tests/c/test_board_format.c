@@ -60,7 +60,16 @@ static void test_integers_as_glibc(void **state)
         SAME("%i|%5d|%-5d|%05d|%+d|% d|%.3d|%8.3d|%-8.3d|%.0d", v, v, v, v, v, v, v, v, v, v);
         SAME("%u|%x|%X|%o|%#x|%#X|%#o|%08x|%#08x|%.0x", (unsigned)v, (unsigned)v, (unsigned)v, (unsigned)v,
              (unsigned)v, (unsigned)v, (unsigned)v, (unsigned)v, (unsigned)v, (unsigned)v);
+        /* an int for %hh / %h on purpose: the formatter must narrow it as C says
+         * (clang's -Wformat would rather see a narrowed argument, so not here) */
+#if defined(__clang__)
+#pragma clang diagnostic push
+#pragma clang diagnostic ignored "-Wformat"
+#endif
         SAME("%hhd|%hd|%hhu|%hu|%hhx", v, v, (unsigned)v, (unsigned)v, (unsigned)v);
+#if defined(__clang__)
+#pragma clang diagnostic pop
+#endif
         SAME("%*d|%-*d|%.*d|%*.*d", 7, v, 7, v, 4, v, 9, 4, v);
         SAME("%*d", -6, v);
     }
