@@ -357,7 +357,10 @@ def test_calibrated_hil_run_equals_sil_to_the_bit(tmp_path):
     conf = (tmp_path / "hil" / "rins-fw.conf").read_text()
     assert "gyro.form = matrix" in conf and "accel.form = matrix" in conf
     k = s.navigation.calibration_file.gyro.measurement_matrix
-    assert "gyro.measurement_matrix = " + ", ".join(repr(float(x)) for x in k.ravel()) in conf
+    line = next(x for x in conf.splitlines() if x.startswith("gyro.measurement_matrix = "))
+    # each double exactly: a decimal or a C99 hex float, as strtod reads both (fw_number.h on the board)
+    written = [float.fromhex(v) if "0x" in v else float(v) for v in line.partition(" = ")[2].split(", ")]
+    assert written == [float(x) for x in k.ravel()]
     solutions, _ = sil_ins(s, every=10)
     assert_navigation_equals_sil(r.stream, by_time(solutions, s), 1200)
     # and it is not the drawing's navigation
