@@ -204,7 +204,6 @@ static void clear(fixture_t *f)
     f->out.n_telemetry = 0u;
 }
 
-
 static void test_clean_run_steps_acks_and_reports(void **state)
 {
     fixture_t *f = setup();
@@ -345,7 +344,8 @@ static void test_duplicate_out_of_order_and_resync(void **state)
  * truth the first is checked against. */
 static void test_any_arrival_order_gives_the_bits_of_the_ordered_run(void **state)
 {
-    enum { N = 3000, BLOCK = 40 }; /* frames per shuffled block: 20 samples, under the depth of 64 */
+    enum { N = 3000,
+           BLOCK = 40 }; /* frames per shuffled block: 20 samples, under the depth of 64 */
     static fw_app_t ordered;
     static rins_can_frame_t frames[2 * N];
     static rins_can_frame_t shuffled[3 * N]; /* 2 N, a duplicate every 17, a foreign frame every 100 */

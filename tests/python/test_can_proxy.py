@@ -11,12 +11,12 @@ import subprocess
 
 import can
 import pytest
-
 from proxy_support import REPO, firmware_behind_proxy
+from test_hil import assert_bit_identical_to_sil, paper
+
 from rins.link.can_proxy import MODES, CannelloniBuffer, mode_named
 from rins.link.hil import HilOptions, run_hil
 from rins.link.hil.config import REORDER_CAPACITY
-from test_hil import assert_bit_identical_to_sil, paper
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -4,7 +4,6 @@ firmware started by hand, Ctrl-C, and a long run's memory."""
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -13,8 +12,8 @@ from pathlib import Path
 
 import can
 import pytest
-
 from memory_support import growth_mb_per_h, hil_memory
+
 from rins.link.hil.bus import free_udp_port
 
 REPO = Path(__file__).resolve().parents[2]
@@ -88,7 +87,8 @@ def test_ctrl_c_stops_the_firmware_and_keeps_what_the_run_has(tmp_path):
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
-    lines = [line for line in stderr.splitlines() if line.strip()]
+    # the start line with the MAVLink addresses, then one line for the interruption
+    lines = [line for line in stderr.splitlines() if line.strip() and not line.startswith("rins hil: MAVLink:")]
     assert len(lines) == 1 and "interrupted at sample" in lines[0] and "stopped" in lines[0], stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] is True

@@ -186,8 +186,9 @@ def main() -> int:
     verdict: dict = {"ok": False, "parts": {}}
     try:
         verdict["vcan"] = ensure_vcan0()
-        from rins.sim import scenario as sc
         from test_hil import sil_telemetry
+
+        from rins.sim import scenario as sc
 
         s = replace(sc.load(REPO / "scenarios" / "paper" / "scheme3.toml"), duration_s=60.0 * minutes)
         sil = sil_telemetry(s, every=10)

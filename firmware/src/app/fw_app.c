@@ -522,8 +522,8 @@ static void on_sample_frame(fw_app_t *app, int is_imu, uint32_t seq, const fw_re
             app->resync_pending = 1;
             ++app->counters.resyncs;
             fw_app_fault(app, out, FW_FAULT_RESYNC,
-                  (app->counters.steps == 0u) ? "IMU stream starts past sample 1: resynchronised"
-                                              : "IMU sequence jumped: resynchronised");
+                         (app->counters.steps == 0u) ? "IMU stream starts past sample 1: resynchronised"
+                                                     : "IMU sequence jumped: resynchronised");
         }
         return;
     }

@@ -87,7 +87,7 @@ class AttachedDevice:
         self.label = f"attached device on {self.spec}"
         self.bus = bus
 
-    def open(self, config_text: str, mavlink_port: int) -> None:  # noqa: ARG002 (the device has its own)
+    def open(self, config_text: str, mavlink_port: int) -> None:
         if self.bus is not None:
             return
         s = self.spec

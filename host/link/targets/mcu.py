@@ -279,7 +279,7 @@ class McuDevice:
         self.window = slcan.max_window()
         self._stopped = False
 
-    def open(self, config_text: str, mavlink_port: int = 0) -> None:  # noqa: ARG002 (UART1 is its MAVLink)
+    def open(self, config_text: str, mavlink_port: int = 0) -> None:
         self.board = b = QemuBoard(config_text=config_text, icount=self.icount, console_log=self.console_log)
         self.process = QemuProcess(b)
         try:
