@@ -5,8 +5,8 @@
  * timeouts, acknowledgements, MAVLink parameters and commands; telemetry
  * packed into MAVLink as the platform would.
  *
- * Contracts: a call takes at most link.max_gap_steps + 1 navigation steps
- * (the bound fw_app.h promises; a work budget per call may tighten it),
+ * Contracts: a call takes at most FW_APP_MAX_STEPS_PER_CALL navigation
+ * steps (the work budget fw_app.h promises: a gap is filled over calls),
  * the outbox never holds more than its capacity, the step count adds up,
  * the navigation solution stays finite, every telemetry rate stays 0 or
  * in its range.
@@ -156,7 +156,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         case 6:
             now += (double)fuzz_u8(&r) * 0.1;
-            fw_app_poll(app, now, out);
+            taken = fw_app_poll(app, now, out);
             break;
         case 7:
             fw_app_flush_ack(app, out);
@@ -170,7 +170,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             (void)fw_app_command(app, (uint16_t)(31009u + fuzz_u8(&r) % 4u), fuzz_float(&r), out);
             break;
         }
-        FUZZ_CONTRACT(taken <= app->config.link.max_gap_steps + 1u);
+        FUZZ_CONTRACT(taken <= FW_APP_MAX_STEPS_PER_CALL);
         steps += taken;
         FUZZ_CONTRACT(app->counters.steps == (uint32_t)steps);
         drain(app, out);
