@@ -663,7 +663,7 @@ uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double no
             rins_can_db_host_control_unpack(&m, frame->data, frame->len) != 0) {
             break;
         }
-        if (m.command == 2u && !app->ended && !app->end_pending) {
+        if (m.command == RINS_CAN_DB_HOST_CONTROL_COMMAND_RUN_END_CHOICE && !app->ended && !app->end_pending) {
             /* End of run: release (and fill) everything up to the last
              * sample sent, over as many calls as it takes, then report. */
             const uint32_t tail = m.last_seq + 1u - app->reorder.head; /* samples left, wrap-safe */
@@ -679,9 +679,9 @@ uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double no
             }
             return release(app, now_s, out);
         }
-        if (m.command == 1u) {
+        if (m.command == RINS_CAN_DB_HOST_CONTROL_COMMAND_RUN_START_CHOICE) {
             fw_app_text(app, out, FW_SEVERITY_INFO, "run started");
-        } else if (m.command == 3u) {
+        } else if (m.command == RINS_CAN_DB_HOST_CONTROL_COMMAND_ACK_REQUEST_CHOICE) {
             /* an acknowledgement asked for: the host lost one, or waits long */
             app->ack_pending = 1;
         }
