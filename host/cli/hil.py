@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from .common import (
@@ -21,6 +22,7 @@ from .common import (
     progress_bar,
 )
 
+KEEP_TELEMETRY_LIMIT_S = 3600.0
 DEFAULT_GCS = "udp:127.0.0.1:14550"  # where MAVProxy (udpin) and QGroundControl (UDP autoconnect) listen
 
 
@@ -147,6 +149,10 @@ def run(args: argparse.Namespace) -> int:
     if args.write_config is not None:
         return _write_config(s, args.write_config)
     opts = _options(args, s.n_steps)
+    # Up to an hour the MAVLink messages are kept for the full navigation summary
+    # (host/io, as `rins sil` gives it); longer runs stream them to disk only (flat memory)
+    # and summarise the maxima (KEEP_TELEMETRY_LIMIT_S, like --can-log auto).
+    opts = replace(opts, keep_telemetry=s.duration_s <= KEEP_TELEMETRY_LIMIT_S)
     try:
         hil_run = HilRun(s, opts)
     except FileNotFoundError as exc:
