@@ -238,7 +238,8 @@ def bench_sim() -> None:
     # The two implementations chunk by chunk in turn, so that both see the
     # same load of the machine; process CPU time too (all threads), which a
     # loaded machine disturbs less than the wall clock.
-    sims = [Simulation(s, chunk_steps=50_000), reference.Simulation(s, chunk_steps=50_000)]
+    # (the compiled one recycling its arrays, as the SIL pipeline has it)
+    sims = [Simulation(s, chunk_steps=50_000, recycle=1), reference.Simulation(s, chunk_steps=50_000)]
     wall: list[list[float]] = [[], []]
     cpu: list[list[float]] = [[], []]
     total = 0.0

@@ -214,10 +214,17 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
+# chunks the simulator's thread may hold ready for the consumer
+AHEAD_CHUNKS = 2
+# so a chunk's recycled arrays are written again only after the consumer is
+# done with it: those queued, the one being made and the one being used
+RECYCLE_CHUNKS = AHEAD_CHUNKS + 1
+
+
 def _ahead(sim: Simulation) -> Iterator[SimChunk]:
-    """The simulation's chunks, computed in a thread one chunk ahead of the
-    consumer; an exception in the simulator is raised in the consumer."""
-    chunks: queue.Queue = queue.Queue(maxsize=2)
+    """The simulation's chunks, computed in a thread ahead of the consumer;
+    an exception in the simulator is raised in the consumer."""
+    chunks: queue.Queue = queue.Queue(maxsize=AHEAD_CHUNKS)
     failure: list[BaseException] = []
     stop = threading.Event()
 
@@ -260,9 +267,11 @@ def run_sil(
     with the number of steps done after each chunk.  threads: 1 = all in
     the calling thread; 2 = the simulator in a thread of its own; 3 or more
     = the simulator's triads in two threads too (default: the cores
-    available, at most 3).  The result does not depend on it."""
+    available, at most 3).  The result does not depend on it.  on_chunk
+    may keep the chunk's outputs and truth, not its per-sample arrays (the
+    simulator writes them again, RECYCLE_CHUNKS chunks later)."""
     threads = min(3, available_cores()) if threads is None else threads
-    sim = Simulation(scenario, chunk_steps=chunk_steps, parallel=threads >= 3)
+    sim = Simulation(scenario, chunk_steps=chunk_steps, parallel=threads >= 3, recycle=RECYCLE_CHUNKS)
     nav = core.Ins(ins_config(scenario, sim.initial_encoder_rad))
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("t", "pos", "vel", "att", "imu", "heading", "sol", "status")}
     rejected = 0

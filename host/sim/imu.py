@@ -228,7 +228,7 @@ class SensorTriad:
         self.gm_phi = math.exp(-GM_UPDATE_S / c.correlation_time_s)
         # White noise: single-precision standard normals (a noise value needs
         # no more than 24 bits), drawn sample-major, so any chunking gives the
-        # same stream; numpy's SFC64 stream, drawn by a kernel (rng.py).
+        # same stream; numpy's SFC64 stream, drawn in the triad kernel (rng.py, kernels.py).
         self.noise = Sfc64Stream(noise_rng)
         self.gm_rng = gm_rng
         self.state = TriadErrorState()
@@ -240,9 +240,8 @@ class SensorTriad:
         self._bias_counts = np.ascontiguousarray(self.bias_increment / c.lsb)
         self._sigma_counts = np.ascontiguousarray(self.noise_sigma / c.lsb)
         self._gm_scale = step_s / c.lsb
-        self._no_draws = np.zeros((0, 3), dtype=np.float32)
+        self._use_noise = bool(np.any(self.noise_sigma > 0))  # (the stream is drawn by the kernel, 3 a sample)
         self._no_nodes = np.zeros((0, 3))
-        self._draws = np.empty(0, dtype=np.float32)
 
     def _gm_nodes(self, t_first: float, t_last: float) -> np.ndarray:
         """The Gauss-Markov bias's nodes every second covering the times
@@ -263,27 +262,24 @@ class SensorTriad:
             st.first_node = first_needed
         return st.nodes
 
-    def measure(self, x: np.ndarray, first_step: int) -> np.ndarray:
+    def measure(self, x: np.ndarray, first_step: int, out: np.ndarray | None = None) -> np.ndarray:
         """Integer counts (float64, (n, 3)) for the true s-frame increments x
-        (n, 3) of steps first_step, first_step + 1, ...  (kernels.triad_counts)."""
+        (n, 3) of steps first_step, first_step + 1, ..., written in out (n, 3)
+        if given.  (kernels.triad_counts)"""
         n = x.shape[0]
-        counts = np.empty((n, 3))
+        counts = np.empty((n, 3)) if out is None else out
         if n == 0:
             return counts
         step = self.step_s
-        draws = self._no_draws
-        if np.any(self.noise_sigma > 0):
-            if self._draws.size < 3 * n:
-                self._draws = np.empty(3 * n, dtype=np.float32)
-            draws = self.noise.standard_normal_f32(3 * n, self._draws).reshape(n, 3)
         nodes = self._no_nodes
         if np.any(self.gm_sigma > 0):
             # the sample times are the steps' midpoints, t_mid = (k - 1) T + T / 2
             nodes = self._gm_nodes((first_step - 1) * step + 0.5 * step, (first_step + n - 2) * step + 0.5 * step)
         st = self.state
         st.saturated += kernels.triad_counts(np.ascontiguousarray(x), self._e_counts, self._bias_counts,
-                                             self._sigma_counts, draws, nodes, st.first_node, GM_UPDATE_S,
-                                             self._gm_scale, first_step, step, st.remainder, float(INT32_MAX), counts)
+                                             self._sigma_counts, self._use_noise, self.noise.state, nodes,
+                                             st.first_node, GM_UPDATE_S, self._gm_scale, first_step, step,
+                                             st.remainder, float(INT32_MAX), counts)
         return counts
 
 

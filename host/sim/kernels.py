@@ -23,6 +23,7 @@ from llvmlite import ir
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
+from numba.np.random import _constants as _zig
 
 from .jit import kernel
 
@@ -87,12 +88,12 @@ def _extended_cumsum(typingctx, acc, increments, out):
 
 
 @kernel
-def propagate_steps(theta_acc, omega0, accel, step_s, theta_end, omega):
+def propagate_steps(theta_acc, omega0, accel, step_s, theta_end, omega, increments):
     """turntable.propagate: omega[0] = omega0, omega[k] after step k (a
     running sum in order, as np.cumsum), theta_end[k - 1] after step k from
-    the extended-precision angle theta_acc (updated)."""
+    the extended-precision angle theta_acc (updated); increments (n,) is
+    scratch."""
     n = accel.size
-    increments = np.empty(n)
     omega[0] = omega0
     for k in range(n):
         a = accel[k]
@@ -181,6 +182,87 @@ def stationary_increments(theta_prev, omega_prev, accel, steady, omega_steady, s
         dv[k, 2] = step_s * f2
 
 
+# ------------------------------------------------------------ noise draws
+# numpy's SFC64 and its single-precision ziggurat (rng.py has the algorithm
+# and the stream class); here so the triads' kernel can inline the draw.
+
+_WI = np.ascontiguousarray(_zig.wi_float, dtype=np.float32)
+_KI = np.ascontiguousarray(_zig.ki_float, dtype=np.uint32)
+_FI = np.ascontiguousarray(_zig.fi_float, dtype=np.float32)
+_R = np.float32(_zig.ziggurat_nor_r_f)
+_INV_R = np.float32(_zig.ziggurat_nor_inv_r_f)
+_U64 = np.uint64
+_U32 = np.uint32
+_F32 = np.float32
+
+# state array layout: s0, s1, s2, counter, has_uint32, uinteger
+STATE_WORDS = 6
+
+
+@kernel(inline="always")
+def _next_uint32(s0, s1, s2, s3, has32, buffered):
+    """numpy's sfc64_next32 on the state in locals: (draw, new state)."""
+    if has32 != 0:
+        return _U32(buffered), s0, s1, s2, s3, _U64(0), buffered
+    t = s0 + s1 + s3
+    return (_U32(t & _U64(0xFFFFFFFF)), s1 ^ (s1 >> _U64(11)), s2 + (s2 << _U64(3)),
+            ((s2 << _U64(24)) | (s2 >> _U64(40))) + t, s3 + _U64(1), _U64(1), t >> _U64(32))
+
+
+@kernel(inline="always")
+def _standard_normal_f32(s0, s1, s2, s3, has32, buffered):
+    """numpy's random_standard_normal_f on the state in locals: (draw, new
+    state)."""
+    while True:
+        r, s0, s1, s2, s3, has32, buffered = _next_uint32(s0, s1, s2, s3, has32, buffered)
+        idx = r & _U32(0xFF)
+        rabs = (r >> _U32(9)) & _U32(0x7FFFFF)
+        x = _F32(rabs) * _WI[idx]
+        if (r >> _U32(8)) & _U32(1):
+            x = -x
+        if rabs < _KI[idx]:
+            return x, s0, s1, s2, s3, has32, buffered  # 99.3 % of the draws
+        # a second 32-bit draw, as a float in [0, 1) (next_float)
+        u, s0, s1, s2, s3, has32, buffered = _next_uint32(s0, s1, s2, s3, has32, buffered)
+        uf = _F32(u >> _U32(8)) * _F32(1.0 / 16777216.0)
+        if idx == 0:
+            # the tail: two uniforms a try; the first is uf
+            while True:
+                xx = -_INV_R * np.log1p(-uf)
+                u, s0, s1, s2, s3, has32, buffered = _next_uint32(s0, s1, s2, s3, has32, buffered)
+                yy = -np.log1p(-(_F32(u >> _U32(8)) * _F32(1.0 / 16777216.0)))
+                if yy + yy > xx * xx:
+                    x = _R + xx
+                    if (rabs >> _U32(8)) & _U32(1):
+                        x = -x
+                    return x, s0, s1, s2, s3, has32, buffered
+                u, s0, s1, s2, s3, has32, buffered = _next_uint32(s0, s1, s2, s3, has32, buffered)
+                uf = _F32(u >> _U32(8)) * _F32(1.0 / 16777216.0)
+        # the wedge: float expression against a double exp, as in numpy's C
+        if np.float64((_FI[idx - 1] - _FI[idx]) * uf + _FI[idx]) < math.exp(-0.5 * np.float64(x) * np.float64(x)):
+            return x, s0, s1, s2, s3, has32, buffered
+
+
+@kernel(inline="always")
+def _three_normals_f32(s0, s1, s2, s3, has32, buffered):
+    """Three draws in order (one sample of a triad): (draws, new state)."""
+    n0, s0, s1, s2, s3, has32, buffered = _standard_normal_f32(s0, s1, s2, s3, has32, buffered)
+    n1, s0, s1, s2, s3, has32, buffered = _standard_normal_f32(s0, s1, s2, s3, has32, buffered)
+    n2, s0, s1, s2, s3, has32, buffered = _standard_normal_f32(s0, s1, s2, s3, has32, buffered)
+    return n0, n1, n2, s0, s1, s2, s3, has32, buffered
+
+
+@kernel
+def fill_standard_normal_f32(state, out):
+    """out[:] = numpy's random_standard_normal_f, drawn in order from state
+    (updated).  The state in locals: a helper taking the state array would
+    cost its reference counting on every draw."""
+    s0, s1, s2, s3, has32, buffered = state[0], state[1], state[2], state[3], state[4], state[5]
+    for i in range(out.size):
+        out[i], s0, s1, s2, s3, has32, buffered = _standard_normal_f32(s0, s1, s2, s3, has32, buffered)
+    state[0], state[1], state[2], state[3], state[4], state[5] = s0, s1, s2, s3, has32, buffered
+
+
 # ------------------------------------------------------------ error model
 
 @kernel
@@ -213,14 +295,17 @@ def _quantise(y, r, p, int_max):
 
 
 @kernel
-def triad_counts(x, e, bias, sigma, draws, gm_nodes, gm_first_node, gm_update_s, gm_scale, first_step, step_s,
-                 remainder, int_max, counts):
+def triad_counts(x, e, bias, sigma, use_noise, noise_state, gm_nodes, gm_first_node, gm_update_s, gm_scale, first_step,
+                 step_s, remainder, int_max, counts):
     """SensorTriad.measure for increments x (n, 3): counts (n, 3) written,
     the quantisation remainder (3,) updated; returns the number of samples
     with a saturated axis.
 
     y_i = ((x0 e_i0 + x1 e_i1) + x2 e_i2) + bias_i, + draw_i sigma_i (when
-    draws has rows), + b_GM,i(t_mid) gm_scale (when gm_nodes has rows); then
+    use_noise: single-precision standard normals drawn from noise_state, an
+    Sfc64Stream's, updated, three a sample in axis order, as the numpy
+    reference's sample-major draws), + b_GM,i(t_mid) gm_scale (when gm_nodes
+    has rows); then
     the integer part and the fraction (modf, whose zero fraction has the sign
     of y), the fractions summed in order from the remainder (the first
     sample: fraction + remainder), counts = whole + the change of
@@ -240,7 +325,8 @@ def triad_counts(x, e, bias, sigma, draws, gm_nodes, gm_first_node, gm_update_s,
     n = x.shape[0]
     if n == 0:
         return 0
-    use_noise = draws.shape[0] > 0
+    q0, q1, q2, q3, qh, qb = (noise_state[0], noise_state[1], noise_state[2], noise_state[3], noise_state[4],
+                              noise_state[5])
     n_nodes = gm_nodes.shape[0]
     use_gm = n_nodes > 0
     e00, e01, e02 = e[0, 0], e[0, 1], e[0, 2]
@@ -293,9 +379,10 @@ def triad_counts(x, e, bias, sigma, draws, gm_nodes, gm_first_node, gm_update_s,
                 x0, x1, x2 = x[m, 0], x[m, 1], x[m, 2]
                 t_mid = np.float64(first_step + m - 1) * step_s + half_step
                 at_node = flat or t_mid == t_j
-                y0 = (x0 * e00 + x1 * e01 + x2 * e02 + b0) + np.float64(draws[m, 0]) * sg0
-                y1 = (x0 * e10 + x1 * e11 + x2 * e12 + b1) + np.float64(draws[m, 1]) * sg1
-                y2 = (x0 * e20 + x1 * e21 + x2 * e22 + b2) + np.float64(draws[m, 2]) * sg2
+                n0, n1, n2, q0, q1, q2, q3, qh, qb = _three_normals_f32(q0, q1, q2, q3, qh, qb)
+                y0 = (x0 * e00 + x1 * e01 + x2 * e02 + b0) + np.float64(n0) * sg0
+                y1 = (x0 * e10 + x1 * e11 + x2 * e12 + b1) + np.float64(n1) * sg1
+                y2 = (x0 * e20 + x1 * e21 + x2 * e22 + b2) + np.float64(n2) * sg2
                 y0 += (g0 if at_node else d0 * (t_mid - t_j) + g0) * gm_scale
                 y1 += (g1 if at_node else d1 * (t_mid - t_j) + g1) * gm_scale
                 y2 += (g2 if at_node else d2 * (t_mid - t_j) + g2) * gm_scale
@@ -318,9 +405,10 @@ def triad_counts(x, e, bias, sigma, draws, gm_nodes, gm_first_node, gm_update_s,
         elif use_noise:
             for m in range(k, end):
                 x0, x1, x2 = x[m, 0], x[m, 1], x[m, 2]
-                y0 = (x0 * e00 + x1 * e01 + x2 * e02 + b0) + np.float64(draws[m, 0]) * sg0
-                y1 = (x0 * e10 + x1 * e11 + x2 * e12 + b1) + np.float64(draws[m, 1]) * sg1
-                y2 = (x0 * e20 + x1 * e21 + x2 * e22 + b2) + np.float64(draws[m, 2]) * sg2
+                n0, n1, n2, q0, q1, q2, q3, qh, qb = _three_normals_f32(q0, q1, q2, q3, qh, qb)
+                y0 = (x0 * e00 + x1 * e01 + x2 * e02 + b0) + np.float64(n0) * sg0
+                y1 = (x0 * e10 + x1 * e11 + x2 * e12 + b1) + np.float64(n1) * sg1
+                y2 = (x0 * e20 + x1 * e21 + x2 * e22 + b2) + np.float64(n2) * sg2
                 counts[m, 0], r0, p0, s0 = _quantise(y0, r0, p0, int_max)
                 counts[m, 1], r1, p1, s1 = _quantise(y1, r1, p1, int_max)
                 counts[m, 2], r2, p2, s2 = _quantise(y2, r2, p2, int_max)
@@ -339,6 +427,7 @@ def triad_counts(x, e, bias, sigma, draws, gm_nodes, gm_first_node, gm_update_s,
     remainder[0] = r0 - p0
     remainder[1] = r1 - p1
     remainder[2] = r2 - p2
+    noise_state[0], noise_state[1], noise_state[2], noise_state[3], noise_state[4], noise_state[5] = q0, q1, q2, q3, qh, qb
     return saturated
 
 

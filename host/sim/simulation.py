@@ -43,14 +43,33 @@ class SimChunk:
         return self.encoder_rad.shape[0]
 
 
+class _ChunkArrays:
+    """The per-sample arrays of one chunk, made once and written again."""
+
+    def __init__(self, steps: int):
+        self.theta = np.empty(steps + 1)
+        self.omega = np.empty(steps + 1)
+        self.scratch = np.empty(steps)
+        self.gyro_counts = np.empty((steps, 3))
+        self.accel_counts = np.empty((steps, 3))
+        self.encoder_rad = np.empty(steps)
+
+
 class Simulation:
     """Streams a scenario in chunks of `chunk_steps` samples.  parallel=False
     computes every chunk in the calling thread (for a caller that already
     gives the simulator a thread of its own, or a batch worker held to one
-    core); the counts are the same either way."""
+    core); the counts are the same either way.
+
+    recycle = k > 0: the per-sample arrays of a chunk (counts, encoder
+    readings, table rates) are written again k chunks later, for a consumer
+    that holds at most k chunks at a time (the SIL pipeline).  A fresh
+    array of a few MB is a few hundred page faults, which on a virtual
+    machine cost as much as the simulation itself; 0 (the default): fresh
+    arrays every chunk, which a caller may keep."""
 
     def __init__(self, scenario: Scenario, chunk_steps: int = 50_000, output_every: int | None = None,
-                 keep_ideal: bool = False, turntable_source=None, parallel: bool = True):
+                 keep_ideal: bool = False, turntable_source=None, parallel: bool = True, recycle: int = 0):
         self.scenario = scenario
         self.step_s = scenario.step_s
         self.n_steps = scenario.n_steps
@@ -69,6 +88,10 @@ class Simulation:
         self.turntable = TurntableState(self.plan.initial_angle_rad, 0.0)
         self._initial_encoder = self._read_initial_encoder()
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rins-imu")
+        if recycle < 0:
+            raise ValueError(f"recycle: allowed 0 or more chunks, not {recycle}")
+        self._ring = [_ChunkArrays(chunk_steps) for _ in range(recycle + 1)] if recycle else []
+        self._chunks_made = 0
 
     def _read_initial_encoder(self) -> float:
         """The encoder reading the firmware initialises with (the table at rest
@@ -93,9 +116,14 @@ class Simulation:
     def chunk(self, first: int, n: int) -> SimChunk:
         """Steps first .. first + n - 1; chunks must be asked for in order."""
         step = self.step_s
+        arrays = None
+        if self._ring and n <= self.chunk_steps:
+            arrays = self._ring[self._chunks_made % len(self._ring)]
+        self._chunks_made += 1
         accel_all = np.ascontiguousarray(self.plan.accelerations(first, n + 1), dtype=float)  # one extra: the step after the chunk
         accel = accel_all[:n]
-        theta, omega = propagate_from(self.turntable, accel, step)
+        theta, omega = propagate_from(self.turntable, accel, step, None if arrays is None else
+                                      (arrays.theta[: n + 1], arrays.omega[: n + 1], arrays.scratch[:n]))
         theta_prev, theta_end = theta[:-1], theta[1:]
         omega_prev, omega_end = omega[:-1], omega[1:]
         # Two threads (the kernels release the GIL): the ideal increments
@@ -106,16 +134,20 @@ class Simulation:
         parallel = self.parallel and n >= PARALLEL_MIN_STEPS
         dtheta, dv = self.ideal_increments(first, theta_prev, omega_prev, accel, self._pool if parallel else None)
 
+        gyro_out = accel_out = encoder_out = None
+        if arrays is not None:
+            gyro_out, accel_out, encoder_out = arrays.gyro_counts[:n], arrays.accel_counts[:n], arrays.encoder_rad[:n]
+
         def accel_and_encoder():
-            return (self.accel.measure(dv, first),
-                    self.encoder.read(theta_prev, omega_prev, accel, theta_end, omega_end, accel_all[1:]))
+            return (self.accel.measure(dv, first, accel_out),
+                    self.encoder.read(theta_prev, omega_prev, accel, theta_end, omega_end, accel_all[1:], encoder_out))
 
         if parallel:
             job = self._pool.submit(accel_and_encoder)
-            gyro_counts = self.gyro.measure(dtheta, first)
+            gyro_counts = self.gyro.measure(dtheta, first, gyro_out)
             accel_counts, encoder = job.result()
         else:
-            gyro_counts = self.gyro.measure(dtheta, first)
+            gyro_counts = self.gyro.measure(dtheta, first, gyro_out)
             accel_counts, encoder = accel_and_encoder()
 
         first_output = -(-first // self.output_every) * self.output_every

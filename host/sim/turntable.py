@@ -97,23 +97,27 @@ def propagate(state: TurntableState, accelerations: np.ndarray, step_s: float) -
     return theta[1:], omega[1:]
 
 
-def propagate_from(state: TurntableState, accelerations: np.ndarray, step_s: float) -> tuple[np.ndarray, np.ndarray]:
+def propagate_from(state: TurntableState, accelerations: np.ndarray, step_s: float,
+                   out: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """propagate, with the starting angle (rounded to double) and rate first:
-    (n + 1,) each, [k] at the end of step k."""
+    (n + 1,) each, [k] at the end of step k.  out: arrays to write them in
+    (theta and omega (n + 1,), scratch (n,)) instead of fresh ones."""
     a = np.ascontiguousarray(accelerations, dtype=float)
     n = a.size
-    theta = np.empty(n + 1)
+    theta = np.empty(n + 1) if out is None else out[0]
     theta[0] = float(state.theta_rad)
     if kernels.LONGDOUBLE_IS_X87:
-        omega = np.empty(n + 1)
+        omega = np.empty(n + 1) if out is None else out[1]
+        scratch = np.empty(n) if out is None else out[2]
         extended = np.array([state.theta_rad], dtype=np.longdouble)
-        kernels.propagate_steps(extended.view(np.uint8), float(state.omega_rad_s), a, step_s, theta[1:], omega)
+        kernels.propagate_steps(extended.view(np.uint8), float(state.omega_rad_s), a, step_s, theta[1:], omega,
+                                scratch)
         if n:
             state.theta_rad = extended[0]
             state.omega_rad_s = float(omega[-1])
         return theta, omega
     # (np.longdouble is not x87 extended here: numpy's own sums, in order)
-    omega = np.cumsum(np.concatenate([[state.omega_rad_s], a * step_s]))
+    omega = np.cumsum(np.concatenate([[state.omega_rad_s], a * step_s]), out=None if out is None else out[1])
     increments = omega[:-1] * step_s + 0.5 * a * step_s * step_s
     extended = np.cumsum(np.concatenate([[np.longdouble(state.theta_rad)], increments.astype(np.longdouble)]))
     if n:
@@ -249,11 +253,13 @@ class Encoder:
         self._no_draws = np.zeros(0, dtype=np.float32)
         self._draws = self._no_draws
 
-    def read(self, theta_prev, omega_prev, accel, theta_next, omega_next, accel_next) -> np.ndarray:
+    def read(self, theta_prev, omega_prev, accel, theta_next, omega_next, accel_next,
+             out: np.ndarray | None = None) -> np.ndarray:
         """Readings for samples whose step runs from (theta_prev, omega_prev)
         with acceleration accel to theta_next; accel_next is the following
         step's acceleration (needed when the encoder is latched after the
-        sample instant, delay < 0).  (kernels.encoder_readings)"""
+        sample instant, delay < 0); written in out (n,) if given.
+        (kernels.encoder_readings)"""
         c = self.config
         delay = c.encoder_delay_s
         if delay == 0.0:
@@ -272,7 +278,7 @@ class Encoder:
                 self._draws = np.empty(n, dtype=np.float32)
             draws = self._stream.standard_normal_f32(n, self._draws)
         resolution = c.encoder_resolution_rad
-        out = np.empty(n)
+        out = np.empty(n) if out is None else out
         kernels.encoder_readings(at_sample, theta, np.ascontiguousarray(omega, dtype=float),
                                  np.ascontiguousarray(accel_at, dtype=float), tau, c.encoder_bias_rad,
                                  np.float32(c.encoder_noise_rad), draws, resolution,

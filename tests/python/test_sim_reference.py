@@ -111,15 +111,17 @@ SCENARIOS = {
 }
 
 
-def _run(cls, scenario: Scenario, chunk_steps: int):
-    sim = cls(scenario, chunk_steps=chunk_steps, keep_ideal=True)
-    chunks = list(sim)
+def _run(cls, scenario: Scenario, chunk_steps: int, **options):
+    sim = cls(scenario, chunk_steps=chunk_steps, keep_ideal=True, **options)
     fields = ("gyro_counts", "accel_counts", "encoder_rad", "ideal_dtheta", "ideal_dv", "theta_rad",
               "table_rate_rad_s", "output_steps")
-    out = {f: np.concatenate([getattr(c, f) for c in chunks]) for f in fields}
-    out["truth_latitude"] = np.concatenate([c.truth.latitude_rad for c in chunks])
-    out["truth_yaw"] = np.concatenate([c.truth.yaw_rad for c in chunks])
-    out["first_steps"] = np.array([c.first_step for c in chunks])
+    # each chunk's arrays copied as it comes (with recycle they are written again later)
+    chunks = [{f: np.array(getattr(c, f)) for f in fields} | {"truth": c.truth, "first_step": c.first_step}
+              for c in sim]
+    out = {f: np.concatenate([c[f] for c in chunks]) for f in fields}
+    out["truth_latitude"] = np.concatenate([c["truth"].latitude_rad for c in chunks])
+    out["truth_yaw"] = np.concatenate([c["truth"].yaw_rad for c in chunks])
+    out["first_steps"] = np.array([c["first_step"] for c in chunks])
     out["initial_encoder"] = np.array([sim.initial_encoder_rad])
     for name in ("gyro", "accel"):
         st = getattr(sim, name).state
@@ -167,3 +169,20 @@ def test_threads_do_not_change_a_bit(monkeypatch):
     monkeypatch.setattr(simulation, "PARALLEL_MIN_STEPS", math.inf)
     one = _run(Simulation, s, 2501)
     _assert_same(two, one)
+
+
+@pytest.mark.parametrize("name", ["paper-all-errors", "positions"])
+def test_recycled_arrays_change_no_bit(name):
+    # a ring of 2 sets of arrays written again and again, the last chunk shorter
+    s = SCENARIOS[name]
+    recycled = _run(Simulation, s, 3001, recycle=1)
+    _assert_same(recycled, _run(reference.Simulation, s, 3001))
+
+
+def test_recycle_writes_the_arrays_of_k_chunks_before():
+    sim = Simulation(replace(SCENARIOS["ship"], duration_s=10.0), chunk_steps=100, recycle=2)
+    chunks = list(sim)
+    assert chunks[0].gyro_counts.base is chunks[3].gyro_counts.base  # ring of 3
+    assert chunks[0].gyro_counts.base is not chunks[1].gyro_counts.base
+    with pytest.raises(ValueError, match="recycle"):
+        Simulation(SCENARIOS["ship"], recycle=-1)
