@@ -250,8 +250,7 @@ class Encoder:
         self.config = config
         self.step_s = step_s
         self._stream = Sfc64Stream(rng) if config.encoder_noise_rad > 0.0 else None
-        self._no_draws = np.zeros(0, dtype=np.float32)
-        self._draws = self._no_draws
+        self._no_stream = np.zeros(kernels.STATE_WORDS, dtype=np.uint64)
 
     def read(self, theta_prev, omega_prev, accel, theta_next, omega_next, accel_next,
              out: np.ndarray | None = None) -> np.ndarray:
@@ -270,18 +269,14 @@ class Encoder:
             at_sample, theta, omega, accel_at, tau = False, theta_next, omega_next, accel_next, -delay
         theta = np.ascontiguousarray(theta, dtype=float)
         n = theta.shape[0]
-        # single-precision standard normals times the noise in single
-        # precision: plenty for an angle noise
-        draws = self._no_draws
-        if c.encoder_noise_rad > 0.0:
-            if self._draws.size < n:
-                self._draws = np.empty(n, dtype=np.float32)
-            draws = self._stream.standard_normal_f32(n, self._draws)
+        # single-precision standard normals (drawn by the kernel) times the
+        # noise in single precision: plenty for an angle noise
         resolution = c.encoder_resolution_rad
         out = np.empty(n) if out is None else out
         kernels.encoder_readings(at_sample, theta, np.ascontiguousarray(omega, dtype=float),
                                  np.ascontiguousarray(accel_at, dtype=float), tau, c.encoder_bias_rad,
-                                 np.float32(c.encoder_noise_rad), draws, resolution,
+                                 np.float32(c.encoder_noise_rad), self._stream is not None,
+                                 self._no_stream if self._stream is None else self._stream.state, resolution,
                                  1.0 / resolution if resolution > 0.0 else 0.0, 1.0 / TWO_PI, TWO_PI,
                                  ENCODER_RAD_PER_COUNT, 1.0 / ENCODER_RAD_PER_COUNT, float(ENCODER_COUNTS), out)
         return out
