@@ -286,13 +286,13 @@ def bench_sil_and_pyins() -> None:
 
 def bench_sweep() -> None:
     """Runs per second of a LocalCluster of 1 and of 2 workers on the same
-    runs (8 keys differing by seed), after a round that loads each worker's
-    kernels and library.  Two rounds, 1 and 2 workers in turn, the better of
+    runs (8 keys differing by seed), after a short run on each worker that
+    loads its kernels and library.  Two rounds, 1 and 2 workers in turn, the better of
     each (what other processes' load leaves least disturbed); the workers'
     CPU time beside the wall clock."""
     from .batch.cluster import open_client
     from .batch.execute import RunFailure, run_specs
-    from .batch.runs import RunSpec
+    from .batch.runs import RunSpec, execute_run
 
     base = paper_scenario(6 * 3600.0, all_errors=False)
     n_runs = 8
@@ -300,9 +300,10 @@ def bench_sweep() -> None:
     for _ in range(2):
         for workers in (1, 2):
             with open_client(workers=workers) as client:
-                warm = [RunSpec(replace(base, duration_s=60.0), "warm-up", seed=base.seed + 1000 + k)
-                        for k in range(workers)]
-                run_specs(client, warm)
+                # a short run on every worker (client.run: each of them, where
+                # tasks could all land on one), so none loads its kernels and
+                # library inside the timing
+                client.run(execute_run, RunSpec(replace(base, duration_s=60.0), "warm-up", seed=base.seed + 1000))
                 specs = [RunSpec(base, "bench", seed=base.seed + k) for k in range(n_runs)]
                 t0 = time.perf_counter()
                 outcomes = run_specs(client, specs)
