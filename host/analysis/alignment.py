@@ -173,8 +173,6 @@ def alignment_only_scenario(s: sc.Scenario) -> sc.Scenario:
 def alignment_record(result):
     """A self-aligned run: its alignment summary (trade units, for the
     table), and the result cut to the free navigation from NAV on."""
-    from ..sim.units import ARCMIN, ARCSEC
-
     a = summarise_alignment(result)
     record = {
         "time_to_nav_s": a.time_to_nav_s,

@@ -12,29 +12,9 @@ matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..io.table import read_table, write_table
+from ..io.table import write_table
 from ..io.vocabulary import ERROR_COLUMNS, SIL_RESOLUTION
-from ..sim.units import ARCMIN, NMI, to_unit
-
-SERIES_COLUMNS = (
-    "time_s", "dPe_m", "dPn_m", "dVe_mps", "dVn_mps", "phi_e_arcmin", "phi_n_arcmin", "phi_u_arcmin",
-    "heading_error_arcmin",
-)
-
-
-def series_from_result(result, every: int = 1) -> dict[str, np.ndarray]:
-    """The error series of a SilResult (decimated by `every` outputs)."""
-    sl = slice(every - 1, None, every)
-    pos = result.position_error_enu_m[sl]
-    vel = result.velocity_error_enu_mps[sl]
-    att = result.attitude_error_n_rad[sl] / ARCMIN
-    return {
-        "time_s": result.time_s[sl],
-        "dPe_m": pos[:, 0], "dPn_m": pos[:, 1],
-        "dVe_mps": vel[:, 0], "dVn_mps": vel[:, 1],
-        "phi_e_arcmin": att[:, 0], "phi_n_arcmin": att[:, 1], "phi_u_arcmin": att[:, 2],
-        "heading_error_arcmin": result.heading_error_rad[sl] / ARCMIN,
-    }
+from ..sim.units import NMI, to_unit
 
 
 def write_series(path: Path, series: dict[str, np.ndarray], metadata: dict | None = None) -> None:
@@ -43,10 +23,6 @@ def write_series(path: Path, series: dict[str, np.ndarray], metadata: dict | Non
     columns = [c for c in ERROR_COLUMNS if c.name in series]
     write_table(path.with_suffix(""), columns, {c.name: series[c.name] for c in columns},
                 resolution=SIL_RESOLUTION, metadata=metadata or {"kind": "sil", "name": path.stem})
-
-
-def read_series(path: Path) -> dict[str, np.ndarray]:
-    return dict(read_table(path).columns)
 
 
 def plot_fig2(series: dict[str, dict[str, np.ndarray]], path_velocity: Path, path_position: Path, title: str) -> None:

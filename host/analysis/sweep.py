@@ -358,8 +358,3 @@ def varied_angles(points: list[Point]) -> list[str]:
 
 def steps_of(points: list[Point]) -> int:
     return sum(p.spec.scenario.n_steps for p in points if p.spec is not None)
-
-
-def duration_text(seconds: float) -> str:
-    return f"{seconds / 3600:g} h" if seconds >= 3600 else f"{seconds:g} s"
-

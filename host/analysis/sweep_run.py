@@ -1,7 +1,7 @@
 """Running a design's points on a cluster and the table they make.
 
     result = run_sweep(points, out_dir, client, on_event)
-    write_table(out_dir / "sweep.parquet", design, points, result)
+    write_table(out_dir / "sweep.parquet", design, table_rows(points, result), fingerprint)
 
 Runs already in out_dir/runs (batch/store.py) are not run again; each run
 that finishes is written there at once, so a sweep stopped at any moment
@@ -10,7 +10,6 @@ that finishes is written there at once, so a sweep stopped at any moment
 
 from __future__ import annotations
 
-import hashlib
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -20,7 +19,7 @@ import pyarrow as pa
 
 from ..batch import store
 from ..batch.execute import RunFailure, run_specs
-from ..batch.fingerprint import Fingerprint
+from ..batch.fingerprint import Fingerprint, file_sha256
 from ..batch.runs import RunOutcome, RunSpec
 from .sweep import ANGLE_NAMES, Design, Point
 
@@ -114,10 +113,6 @@ def table_rows(points: list[Point], result: SweepResult) -> list[dict]:
             row.update(status=STATUS_FAILED, error=result.failures.get(p.key, "not run (interrupted)"))
         rows.append(row)
     return rows
-
-
-def file_sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def write_table(path: Path, design: Design, rows: list[dict], fingerprint: Fingerprint) -> None:

@@ -44,9 +44,13 @@ def file_sha256(path: Path) -> str:
 
 
 # The Python sources a run's numbers come from: the simulator, the SIL loop
-# and the binding, what a run measures.  (The CLI, the design and the reports
-# are not: editing them does not make finished runs stale.)
-NUMERIC_SOURCES = ("sim/*.py", "sil.py", "core.py", "batch/runs.py", "analysis/report.py")
+# and the binding, what a run measures (batch/runs.py: its metrics and
+# series; io/navigation.py and io/vocabulary.py: the attitude summary and
+# its rounding; analysis/alignment*.py: a self-aligned run's record and
+# cut).  The CLI, the design and the reports are not: editing them does not
+# make finished runs stale.
+NUMERIC_SOURCES = ("sim/*.py", "sil.py", "core.py", "batch/runs.py", "io/navigation.py", "io/vocabulary.py",
+                   "analysis/alignment*.py")
 
 
 @functools.lru_cache(maxsize=1)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import os
 import socket
 import time
@@ -24,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..sim import scenario as sc
-from ..sim.units import NMI
+from ..sim.units import ARCMIN, NMI
 from .fingerprint import Fingerprint, require
 
 KEY_VERSION = 2  # bump when what a run measures changes: old results are then not reused
@@ -102,10 +103,25 @@ class RunOutcome:
     alignment: dict | None = None  # self-aligned runs: analysis.alignment.alignment_record
 
 
+def series_from_result(result, every: int = 1) -> dict[str, np.ndarray]:
+    """The error series of a SilResult (decimated by `every` outputs), in the
+    output vocabulary's columns (host/io/vocabulary.py: attitude in arcmin)."""
+    sl = slice(every - 1, None, every)
+    pos = result.position_error_enu_m[sl]
+    vel = result.velocity_error_enu_mps[sl]
+    att = result.attitude_error_n_rad[sl] / ARCMIN
+    return {
+        "time_s": result.time_s[sl],
+        "dPe_m": pos[:, 0], "dPn_m": pos[:, 1],
+        "dVe_mps": vel[:, 0], "dVn_mps": vel[:, 1],
+        "phi_e_arcmin": att[:, 0], "phi_n_arcmin": att[:, 1], "phi_u_arcmin": att[:, 2],
+        "heading_error_arcmin": result.heading_error_rad[sl] / ARCMIN,
+    }
+
+
 def run_metrics(result) -> dict[str, float]:
     """The METRICS of a SilResult; the attitude ones are those of every run's
     summary (host/io/navigation.summarise, at the SIL's resolution)."""
-    from ..analysis.report import series_from_result
     from ..io.navigation import summarise
     from ..io.vocabulary import SIL_RESOLUTION
 
@@ -133,7 +149,6 @@ def execute_run(spec: RunSpec, expected: Fingerprint | None = None, threads: int
     """Runs one spec through the SIL pipeline (one thread by default: a batch
     worker is one core).  With `expected`, first refuses a process whose
     library or sources differ (fingerprint.FingerprintMismatch)."""
-    from ..analysis import report
     from ..sil import run_sil
 
     if expected is not None:
@@ -145,10 +160,13 @@ def execute_run(spec: RunSpec, expected: Fingerprint | None = None, threads: int
         from ..analysis.alignment import alignment_record
 
         alignment, result = alignment_record(result)
+        if not math.isfinite(alignment["time_to_nav_s"]):
+            # no free navigation to measure: a failed point, not one of zero errors
+            raise RuntimeError(f"the self-alignment never reached NAV in the run's {spec.scenario.duration_s:g} s")
     series = None
     if spec.series_every_s > 0:
         every = max(1, int(round(spec.series_every_s * spec.scenario.navigation.output_rate_hz)))
-        series = report.series_from_result(result, every)
+        series = series_from_result(result, every)
     metrics = run_metrics(result)
     return RunOutcome(spec.key, spec.variant, metrics, series, time.perf_counter() - t0, time.process_time() - c0,
                       f"{socket.gethostname()}:{os.getpid()}", alignment)

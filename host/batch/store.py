@@ -77,18 +77,12 @@ def read_rows(path: Path) -> list[dict]:
     return pq.read_table(path).to_pylist()
 
 
-def read_metadata(path: Path) -> dict[str, Any]:
-    meta = pq.read_schema(path).metadata or {}
-    return {k.decode(): json.loads(v) for k, v in meta.items()}
-
-
 class RunStore:
     """The finished runs of an output folder (runs/<key>.parquet)."""
 
     def __init__(self, folder: Path, fingerprint: Fingerprint):
         self.folder = folder / RUN_FOLDER
         self.fingerprint = fingerprint
-        self.folder.mkdir(parents=True, exist_ok=True)
 
     def path(self, key: str) -> Path:
         return self.folder / f"{key}.parquet"
@@ -118,5 +112,6 @@ class RunStore:
         row = {"key": outcome.key, **outcome.metrics, "wall_s": outcome.wall_s, "cpu_s": outcome.cpu_s,
                "worker": outcome.worker, "library_sha256": self.fingerprint.library_sha256,
                "python_sha256": self.fingerprint.python_sha256, "finished_unix_s": time.time()}
+        self.folder.mkdir(parents=True, exist_ok=True)  # (here, not before: a --dry-run writes nothing)
         write_rows(self.path(outcome.key), RUN_SCHEMA_COLUMNS, [row])
         return row

@@ -11,7 +11,9 @@ from collections.abc import Iterator
 
 from .common import EXIT_ENVIRONMENT, CliError, number
 
-_ADDRESS = re.compile(r"^(tcp|tls|ucx|inproc)://[^\s/:]+(:\d{1,5})?$|^[^\s/:]+:\d{1,5}$")
+# HOST is a name, an IPv4 address or a bracketed IPv6 one ([::1])
+_HOST = r"(\[[0-9A-Fa-f:.]+\]|[^\s/:\[\]]+)"
+_ADDRESS = re.compile(rf"^(tcp|tls|ucx|inproc)://{_HOST}(:\d{{1,5}})?$|^{_HOST}:\d{{1,5}}$")
 
 
 def scheduler_address(text: str) -> str:

@@ -64,25 +64,28 @@ def run(args: argparse.Namespace) -> int:
                                EXIT_CHECK_FAILED) from None
     path = experiment.write_outputs(exp, args.out, json_file)
     summary = experiment.summary_json(exp)
+    # the JSON alone on stdout (for a pipe), the table then to stderr
+    table = sys.stdout
     if args.json == STDOUT:
         print(json.dumps(summary, indent=2))
+        table = sys.stderr
     keys = experiment.TABLE_KEYS
     caveat = experiment.comparability_note(exp)
     if caveat:
-        print(f"\nnote: {caveat}")
+        print(f"\nnote: {caveat}", file=table)
     print(f"\n{'scheme':26s} {'dVe m/s':>8} {'dVn m/s':>8} {'dPe nmi':>8} {'dPn nmi':>8} {'heading':>8}"
-          "   paper (24 h): dVe  dVn  dPe  dPn")
+          "   paper (24 h): dVe  dVn  dPe  dPn", file=table)
     for e in summary:
         p = e["paper"]
         print(f"{e['scheme']:26s} " + " ".join(f"{e[k]:8.2f}" for k in keys) + f" {e['heading_error_max_arcmin']:7.2f}'"
-              + "   " + "  ".join(f"{p[k]:.2f}" for k in keys))
+              + "   " + "  ".join(f"{p[k]:.2f}" for k in keys), file=table)
     if all("self_aligned" in e for e in summary):
-        print(f"{'self-aligned start-up':26s} " + " ".join(f"{'':8s}" for _ in keys) + f" {'':8s}   heading error at NAV")
+        print(f"{'self-aligned start-up':26s} " + " ".join(f"{'':8s}" for _ in keys) + f" {'':8s}   heading error at NAV", file=table)
         for e in summary:
             a = e["self_aligned"]
             print(f"{e['scheme']:26s} " + " ".join(f"{a[k]:8.2f}" for k in keys) + f" {a['heading_error_max_arcmin']:7.2f}'"
                   f"   {a['alignment']['heading_error_arcsec']:+.1f} arcsec (sigma {a['alignment']['heading_sigma_arcsec']:.1f}), "
-                  f"NAV at {a['alignment']['time_to_nav_s'] / 60:.0f} min")
-    print(f"(heading: max |heading error|, arcmin; {summary[0]['variant']}; every reading, the budget and Eq. 9 in {path})")
-    print(f"report: {path}  ({exp.wall_s:.0f} s)")
+                  f"NAV at {a['alignment']['time_to_nav_s'] / 60:.0f} min", file=table)
+    print(f"(heading: max |heading error|, arcmin; {summary[0]['variant']}; every reading, the budget and Eq. 9 in {path})", file=table)
+    print(f"report: {path}  ({exp.wall_s:.0f} s)", file=table)
     return EXIT_OK

@@ -325,6 +325,10 @@ def _open_can_log(path: Path, s, chunk_rows: int) -> ImuLog:
     if not imu:
         raise LogError(f"{path}: no IMU_SAMPLE frames (id 0x{id_imu:03X}) in {counts['frames']} frames")
     first, last = min(imu), max(imu)
+    if last - first + 1 > 2 * len(imu):
+        # (a stray frame's seq would make the fill below allocate the whole span)
+        raise LogError(f"{path}: IMU_SAMPLE seq spans {first}..{last} but the log has {len(imu)} of those "
+                       f"{last - first + 1} samples: more than half missing (frames of another run mixed in?)")
     seqs = np.arange(first, last + 1)
     raw = np.full((seqs.size, 6), np.nan)
     have = np.array([k - first for k in imu])

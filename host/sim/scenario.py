@@ -668,6 +668,7 @@ def _check_consistency(s: Scenario, path: Path, flat: dict[str, tuple[Any, str]]
     _check_trajectory_keys(s, flat, origin)
     if s.alignment is not None:
         _check_alignment(s, origin)
+    check_duration(s, origin("duration"))
 
 
 _OSCILLATION = ("roll_amplitude", "roll_period", "pitch_amplitude", "pitch_period", "yaw_amplitude", "yaw_period",
@@ -695,13 +696,16 @@ def _check_trajectory_keys(s: Scenario, flat: dict[str, tuple[Any, str]], origin
             raise ScenarioError(origin("trajectory.kind"), "trajectory.motion_file",
                                 "kind = 'motion' needs a motion file, e.g. motion_file = \"turns.csv\" "
                                 "(relative to the scenario file; docs/outputs.md)")
-        check_duration(s, origin("duration"))
 
 
 def check_duration(s: Scenario, where: str | None = None) -> None:
-    """The run fits its trajectory (a motion file's segments cover it);
-    ScenarioError otherwise.  Called again when --duration replaces the
-    scenario's duration."""
+    """The run fits its trajectory (a motion file's segments cover it) and
+    holds a self-alignment's coarse phase; ScenarioError otherwise.  Called
+    again when --duration replaces the scenario's duration."""
+    a = s.alignment
+    if a is not None and a.mode == "self-align" and s.duration_s < a.coarse_time_s:
+        raise ScenarioError(where or s.path, "duration",
+                            f"{s.duration_s:g} s is shorter than the coarse alignment ({a.coarse_time_s / 60:g} min)")
     if s.trajectory.kind != "motion":
         return
     from .motion import total_duration_s
@@ -728,12 +732,9 @@ def _check_alignment(s: Scenario, origin) -> None:
     if not (a.measurement_period_s >= a.filter_period_s and _whole_multiple(a.measurement_period_s, a.filter_period_s)):
         raise ScenarioError(origin("alignment.measurement_period"), "alignment.measurement_period",
                             f"must be a whole number of filter periods ({a.filter_period_s:g} s)")
-    if a.mode == "self-align" and s.trajectory.kind == "ship":
+    if a.mode == "self-align" and s.trajectory.kind not in ("stationary", "moored"):
         raise ScenarioError(origin("alignment.mode"), "alignment.mode",
                             "self-alignment needs a base with no net motion: trajectory kind 'stationary' or 'moored'")
-    if a.mode == "self-align" and s.duration_s < a.coarse_time_s:
-        raise ScenarioError(origin("duration"), "duration",
-                            f"shorter than the coarse alignment ({a.coarse_time_s / 60:g} min)")
 
 
 def duration_problem(duration_s: float, rate_hz: float, unit: str = "h") -> str | None:

@@ -198,6 +198,9 @@ CASES = [
     ("sil-motion-past-end", ["sil", "{motion_ok}", "--duration", "2 h", "--out", "{out}"], USAGE, "sil",
      "runs past the motion file's 60 s"),
     ("sil-format", ["sil", S3, "--format", "xml", "--out", "{out}"], USAGE, "sil", "invalid choice"),
+    ("sil-duration-under-coarse-alignment", ["sil", str(REPO / "scenarios" / "alignment" / "paper-rotating.toml"),
+                                            "--duration", "1 min", "--out", "{out}"], USAGE, "sil",
+     "60 s is shorter than the coarse alignment (2 min)"),
     # plot
     ("plot-missing", ["plot", "{dir}/nowhere"], USAGE, "plot", "no such run folder"),
     ("plot-not-a-run", ["plot", "{dir}"], USAGE, "plot", "not a run folder"),

@@ -24,16 +24,19 @@ TOLERANCE = 0.05  # the stated agreement of the nonlinear runs with Eq. 9
 
 @pytest.fixture(scope="module")
 def short_experiment(tmp_path_factory):
-    """`rins experiment` on every scheme for 2 h, as a user would run it."""
+    """`rins experiment` on every scheme for 2 h, as a user would run it,
+    the JSON table on stdout (alone there, for a pipe: json.loads reads all
+    of it), the text table then on stderr."""
     out = tmp_path_factory.mktemp("experiment")
-    json_path = out / "table.json"
     proc = subprocess.run(
         [sys.executable, "-m", "rins", "experiment", "--duration", "2 h", "--runs", "2", "--out", str(out),
-         "--json", str(json_path), "--no-progress"],
+         "--json", "-", "--no-progress"],
         capture_output=True, text=True, cwd=REPO, timeout=600,
     )
     assert proc.returncode == 0, proc.stderr
-    return out, json_path, proc.stdout
+    json_path = out / "table.json"
+    json_path.write_text(json.dumps(json.loads(proc.stdout)))
+    return out, json_path, proc.stderr
 
 
 def test_short_runs_match_the_error_equations(short_experiment):

@@ -133,3 +133,9 @@ def test_the_example_scenario_loads_and_its_file_covers_it():
     s = sc.load(REPO / "scenarios" / "examples" / "vehicle-turns.toml")
     assert s.trajectory.kind == "motion" and len(s.trajectory.segments) > 5
     assert sum(x.duration_s for x in s.trajectory.segments) >= s.duration_s
+
+
+def test_self_alignment_is_refused_on_a_moving_base(tmp_path):
+    # a motion file moves the base: the alignment's zero-velocity measurements would be false
+    with pytest.raises(sc.ScenarioError, match="alignment.mode: .*no net motion"):
+        sc.load(_scenario(tmp_path, ["300,0,0,0,0"], extra='[alignment]\nmode = "self-align"\n'))

@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -24,6 +25,7 @@ from rins.batch.execute import Task, run_specs, run_tasks
 from rins.batch.runs import RunSpec, execute_run
 from rins.sil import run_sil
 from rins.sim import scenario as sc
+from rins.sim.units import NMI
 
 REPO = Path(__file__).resolve().parents[2]
 S3 = REPO / "scenarios" / "paper" / "scheme3.toml"
@@ -97,8 +99,10 @@ def test_two_local_workers_give_the_bits_of_a_single_process(client):
             assert np.array_equal(remote.series[column], values), column
         # the overlapped pipeline of `rins sil` (simulator and core in two threads) computes the same
         threaded = run_sil(spec.scenario, threads=2)
-        assert alone.metrics["dPn_max_nmi"] * 1852.0 == threaded.max_abs()["dPn_max_m"]
-    assert len(workers) >= 1 and all(":" in w for w in workers)
+        assert alone.metrics["dPn_max_nmi"] == threaded.max_abs()["dPn_max_m"] / NMI
+    # computed in the workers' processes, not this one
+    here = f"{socket.gethostname()}:{os.getpid()}"
+    assert workers and here not in workers
     # different seeds are different runs: the key and the numbers differ
     assert len({s.key for s in specs}) == len(specs)
     assert outcomes[specs[0].key].metrics != outcomes[specs[1].key].metrics
@@ -349,3 +353,30 @@ def test_no_scheduler_there_is_one_line_and_exit_3(tmp_path):
     assert proc.returncode == 3
     assert proc.stderr.startswith(f"rins sweep: cannot reach the scheduler tcp://127.0.0.1:{port}")
     assert len(proc.stderr.splitlines()) == 1
+
+
+@pytest.mark.parametrize("text, address", [
+    ("tcp://[::1]:8786", "tcp://[::1]:8786"), ("[::1]:8786", "tcp://[::1]:8786"),
+    ("127.0.0.1:8786", "tcp://127.0.0.1:8786"), ("tls://head:8786", "tls://head:8786"),
+])
+def test_scheduler_addresses_ipv6_included(text, address):
+    from rins.cli.cluster_options import scheduler_address
+
+    assert scheduler_address(text) == address
+
+
+@pytest.mark.parametrize("text", ["http://head:8786", "tcp://::1:8786", "tcp://a b:1", "head"])
+def test_scheduler_addresses_refused(text):
+    import argparse
+
+    from rins.cli.cluster_options import scheduler_address
+
+    with pytest.raises(argparse.ArgumentTypeError, match="not a scheduler address"):
+        scheduler_address(text)
+
+
+def test_a_self_alignment_that_never_reaches_nav_is_a_failed_run_not_a_perfect_one():
+    # 3 min: past the 2 min coarse phase, inside the fine one; no free navigation to measure
+    s = replace(sc.load(REPO / "scenarios" / "alignment" / "paper-rotating.toml"), duration_s=180.0)
+    with pytest.raises(RuntimeError, match="never reached NAV in the run's 180 s"):
+        execute_run(RunSpec(s, "short"))
