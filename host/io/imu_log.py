@@ -49,7 +49,7 @@ SENSOR_QUANTITIES = {
     "gyro": {None: "counts", "angle": "increment", "rate": "rate"},
     "accel": {None: "counts", "speed": "increment", "acceleration": "rate"},
 }
-COUNT_LIMIT = 2.0**31  # the core's RINS_LIMIT_COUNT: |count| beyond it is a rejected sample
+COUNT_LIMIT = 2.0**31  # the core's RINS_LIMIT_COUNT: |count| beyond it is a rejected sample (test_constants.py)
 TIME_TOLERANCE = 0.25  # a step may differ from T by a quarter step (logger jitter); more is a gap
 
 

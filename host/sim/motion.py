@@ -42,7 +42,7 @@ from . import units
 COLUMNS = ("duration_s", "yaw_rate_degps", "pitch_rate_degps", "roll_rate_degps", "accel_mps2")
 MAX_RATE_RAD_S = 500.0 * units.DEG
 MAX_ACCEL_MPS2 = 100.0
-MAX_SPEED_MPS = 2000.0  # the core's RINS_LIMIT_SPEED_M_S
+MAX_SPEED_MPS = 2000.0  # the core's RINS_LIMIT_SPEED_M_S (test_constants.py holds them equal)
 MAX_PITCH_RAD = 89.0 * units.DEG  # the scenario's [initial] pitch range: Euler angles stay regular
 MAX_SEGMENTS = 100_000
 

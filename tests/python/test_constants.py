@@ -122,3 +122,15 @@ def test_rins_sil_after_an_edit_of_the_core_uses_the_rebuilt_library(tmp_path):
                           timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert lib.stat().st_mtime_ns > before and core.stale_because(lib) is None
+
+
+def test_the_python_copies_of_the_cores_limits_are_its_values():
+    """Limits the host applies before the core sees the data, checked
+    against firmware/src/core/rins_limits.h (where they are defined)."""
+    from rins.io import imu_log
+    from rins.sim import motion
+
+    limits = (REPO / "firmware" / "src" / "core" / "rins_limits.h").read_text()
+    defined = {name: float(value) for name, value in re.findall(r"#define (RINS_LIMIT_\w+) ([0-9.eE+-]+)\s", limits)}
+    assert imu_log.COUNT_LIMIT == defined["RINS_LIMIT_COUNT"]
+    assert motion.MAX_SPEED_MPS == defined["RINS_LIMIT_SPEED_M_S"]
