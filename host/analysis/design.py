@@ -22,9 +22,11 @@ import numpy as np
 from scipy import optimize
 
 from ..sim.installation import axes_s_frame, condition_number, measurement_matrix
-from .installation import eq8_equivalent, physical_equivalent
+from .installation import eq8_equivalent, noise_amplification_of, physical_equivalent
 
 LEVELS_DEG = (15.0, 30.0, 45.0, 60.0, 75.0)
+# a condition number beyond this: the angle set is singular (its axes coplanar)
+SINGULAR_CONDITION = 1e12
 FACTORS = ("alpha1", "alpha2", "alpha3", "beta1", "beta2", "beta3")
 
 
@@ -41,10 +43,8 @@ def noise_amplification(alpha_deg, beta_deg, model: str) -> tuple[float, float]:
     """Horizontal and vertical noise amplification of the compensation the
     model implies (equal, independent noise on the three sensors): sqrt of
     the diagonal of M^-1 M^-T, the horizontal one the RMS of x and y."""
-    m = measurement_matrix(np.radians(alpha_deg), np.radians(beta_deg), "paper" if model == "eq8" else "physical")
-    m_inv = np.linalg.inv(m)
-    cov = m_inv @ m_inv.T
-    return float(np.sqrt(0.5 * (cov[0, 0] + cov[1, 1]))), float(np.sqrt(cov[2, 2]))
+    return noise_amplification_of(measurement_matrix(np.radians(alpha_deg), np.radians(beta_deg),
+                                                     "paper" if model == "eq8" else "physical"))
 
 
 def evaluate(alpha_deg, beta_deg, bias: float, model: str) -> dict[str, float]:
@@ -52,7 +52,7 @@ def evaluate(alpha_deg, beta_deg, bias: float, model: str) -> dict[str, float]:
     the condition number and the noise amplification (horizontal, vertical)."""
     m = measurement_matrix(np.radians(alpha_deg), np.radians(beta_deg), "physical")
     kappa = condition_number(m)  # the same for both models: cond(C^-1) = cond(C) = cond(M^T)
-    singular = not np.isfinite(kappa) or kappa > 1e12
+    singular = not np.isfinite(kappa) or kappa > SINGULAR_CONDITION
     nan = float("nan")
     noise_h, noise_v = (nan, nan) if singular else noise_amplification(alpha_deg, beta_deg, model)
     if model == "eq8":  # Eq. 8 is a formula of the angles: it has a value for a singular set too
@@ -76,7 +76,7 @@ class OrthogonalExperiment:
     @property
     def singular_runs(self) -> list[int]:
         """Runs (1-based) whose three axes are coplanar: no triad can measure there."""
-        return [i for i, r in enumerate(self.runs, start=1) if not r["cond"] < 1e12]
+        return [i for i, r in enumerate(self.runs, start=1) if not r["cond"] < SINGULAR_CONDITION]
 
 
 # Level means closer than this (relative to the response's scale) are a tie:
@@ -149,7 +149,7 @@ def influence_order(ranges: dict[str, float]) -> str:
 
 
 def _cond_text(kappa: float) -> str:
-    return f"{kappa:.2f}" if kappa < 1e12 else "singular"
+    return f"{kappa:.2f}" if kappa < SINGULAR_CONDITION else "singular"
 
 
 def _response_text(value: float) -> str:

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from ..batch.execute import RunFailure, Task, error_line, run_tasks, spec_task
+from ..batch.execute import RunFailure, Task, error_line, run_tasks, spec_task, task_key
 from ..batch.runs import ATTITUDE_KEYS, RunOutcome, RunSpec, execute_run
 from ..sim import scenario as sc
 from ..sim.units import NMI
@@ -263,7 +263,7 @@ def run_experiment(client, duration_s: float | None = None, runs: int = 3, budge
     main_cases = [c for c in cases if c.purpose == "main"]
     out = ExperimentResult()
     fingerprint = getattr(client, "rins_fingerprint", None)
-    by_key = {f"rins-run-{case_spec(c).key}": c for c in cases}
+    by_key = {task_key(case_spec(c)): c for c in cases}
     tasks = [spec_task(case_spec(c), fingerprint) for c in cases]
     tasks += [Task(_error_model_key(c), error_model_case, (c,), c.key) for c in main_cases]
     failures: list[RunFailure] = []

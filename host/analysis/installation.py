@@ -82,25 +82,32 @@ def model_equivalent(alpha_deg, beta_deg, bias, model: str) -> Equivalent:
     return Equivalent(amp, amp, float(eq[2]))
 
 
+def noise_amplification_of(m: np.ndarray) -> tuple[float, float]:
+    """Horizontal and vertical noise amplification of the compensation M^-1:
+    equal, independent noise sigma on each sensor gives the s-frame
+    covariance sigma^2 M^-1 M^-T, so the amplification per s axis is the
+    square root of its diagonal; the horizontal one the RMS of x and y."""
+    m_inv = np.linalg.inv(m)
+    cov = m_inv @ m_inv.T
+    return float(np.sqrt(0.5 * (cov[0, 0] + cov[1, 1]))), float(np.sqrt(cov[2, 2]))
+
+
 def physical_equivalent(alpha_deg, beta_deg, bias) -> PhysicalEquivalent:
     """The physically consistent model (measurement u_i . x, compensation M^-1)."""
     a = np.radians(np.asarray(alpha_deg, dtype=float))
     b = np.radians(np.asarray(beta_deg, dtype=float))
     m = measurement_matrix(a, b, "physical")
-    m_inv = np.linalg.inv(m)
-    eq = m_inv @ np.broadcast_to(np.asarray(bias, dtype=float), (3,))
+    eq = np.linalg.inv(m) @ np.broadcast_to(np.asarray(bias, dtype=float), (3,))
     amp = float(np.hypot(eq[0], eq[1]))
-    # Equal, independent noise sigma on each sensor gives s-frame covariance
-    # sigma^2 M^-1 M^-T: the amplification per s axis is sqrt of its diagonal.
-    cov = m_inv @ m_inv.T
+    noise_horizontal, noise_vertical = noise_amplification_of(m)
     return PhysicalEquivalent(
         north=amp,
         east=amp,
         up=float(eq[2]),
         det=float(np.linalg.det(m)),
         condition_number=condition_number(m),
-        noise_horizontal=float(np.sqrt(0.5 * (cov[0, 0] + cov[1, 1]))),
-        noise_vertical=float(np.sqrt(cov[2, 2])),
+        noise_horizontal=noise_horizontal,
+        noise_vertical=noise_vertical,
     )
 
 

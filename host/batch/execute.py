@@ -119,8 +119,13 @@ def _interrupts_held():
             signal.signal(signal.SIGINT, previous)
 
 
+def task_key(spec: RunSpec) -> str:
+    """The Dask key of a run's task (its inputs' key, so a rerun is the same task)."""
+    return f"rins-run-{spec.key}"
+
+
 def spec_task(spec: RunSpec, fingerprint) -> Task:
-    return Task(f"rins-run-{spec.key}", execute_run, (spec, fingerprint), spec.variant)
+    return Task(task_key(spec), execute_run, (spec, fingerprint), spec.variant)
 
 
 def run_specs(client, specs: Iterable[RunSpec],
@@ -130,7 +135,7 @@ def run_specs(client, specs: Iterable[RunSpec],
     The runs are held to the client's library fingerprint (cluster.open_client)."""
     specs = list(specs)
     fingerprint = getattr(client, "rins_fingerprint", None)
-    by_task = {f"rins-run-{s.key}": s for s in specs}
+    by_task = {task_key(s): s for s in specs}
     out: dict[str, RunOutcome | RunFailure] = {}
 
     def done(task: Task, result: Any, error: BaseException | None) -> None:
