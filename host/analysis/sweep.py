@@ -190,7 +190,7 @@ def load_design(path: str | Path) -> Design:
     """Reads and validates a design file; raises sc.ScenarioError (file, key,
     what is allowed) on the first problem, as scenario files do."""
     path = Path(path)
-    doc = sc.read_toml(path)
+    doc = sc.read_toml(path, "design")
     for key, value in doc.items():
         if key in SECTIONS:
             if not isinstance(value, dict):

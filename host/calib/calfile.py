@@ -151,7 +151,7 @@ def read(path: str | Path) -> Calibration:
     from .. import core
 
     p = str(path)
-    doc = read_toml(Path(path))
+    doc = read_toml(Path(path), "calibration")
     if doc.get("format") != FORMAT:
         raise ScenarioError(p, "format", f"{doc.get('format')!r}: expected {FORMAT!r}")
     cal = Calibration(gyro=_triad(doc, "gyro", p), accel=_triad(doc, "accel", p),

@@ -9,7 +9,24 @@ from pathlib import Path
 
 from .common import EXIT_OK, CliError, add_command, json_text, load_scenario, number, progress_bar
 
-FINITE = number(-float("inf"), float("inf"), "a finite number of degrees")
+
+def _degrees_in(spec_name: str, what: str):
+    """An argparse type: an angle in degrees within the range of a scenario
+    key's spec (host/sim/scenario.py, imported when an angle is given)."""
+
+    def convert(text: str) -> float:
+        from ..sim import scenario as sc
+        from ..sim.units import DEG
+
+        spec = getattr(sc, spec_name)
+        lo, hi = spec.lo / DEG, spec.hi / DEG
+        return number(lo, hi, f"{what} in [{lo:g}, {hi:g}] deg")(text)
+
+    return convert
+
+
+ELEVATION = _degrees_in("ANGLE3", "an elevation")  # [triad] alpha's range
+AZIMUTH = _degrees_in("AZIMUTH3", "an azimuth")  # [triad] beta's range
 MODELS = ("eq8", "physical")
 
 
@@ -20,8 +37,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--format", choices=("text", "json"), default="text")
     t.add_argument("--bias", default="2 mGal", help="bias on each accelerometer axis (default: 2 mGal, the paper's)")
     a = add_command(s, "angles", run_angles, help="equivalent errors of one installation")
-    a.add_argument("--alpha", nargs=3, type=FINITE, required=True, metavar="DEG", help="elevations alpha1..3 (deg)")
-    a.add_argument("--beta", nargs=3, type=FINITE, required=True, metavar="DEG", help="azimuths beta1..3 (deg)")
+    a.add_argument("--alpha", nargs=3, type=ELEVATION, required=True, metavar="DEG", help="elevations alpha1..3 (deg)")
+    a.add_argument("--beta", nargs=3, type=AZIMUTH, required=True, metavar="DEG", help="azimuths beta1..3 (deg)")
     a.add_argument("--bias", default="2 mGal", help="bias per axis, e.g. '2 mGal' or '0.01 deg/h'")
     a.add_argument("--format", choices=("text", "json"), default="text")
     o = add_command(s, "oa", run_oa, help="L25(5^6) orthogonal experiment over the six angles (levels 15..75 deg)")

@@ -228,7 +228,7 @@ def load(path: str | Path) -> CalibrationPlan:
     """Reads and validates a calibration plan; raises ScenarioError on the first problem."""
     path = Path(path)
     p = str(path)
-    doc = sc.read_toml(path)
+    doc = sc.read_toml(path, "calibration plan")
     known = {"lab", "table", "static", "rate_test", "imu", "estimator"}
     for key, value in doc.items():
         if isinstance(value, (dict, list)) and key not in known:

@@ -464,23 +464,24 @@ def check_value(spec: Any, value: Any, path: str, key: str) -> Any:
     return _check(spec, value, path, key)
 
 
-def read_toml(path: Path) -> dict[str, Any]:
-    """A TOML file's contents, or ScenarioError for a missing or malformed file."""
-    return _read_toml(path)
+def read_toml(path: Path, kind: str = "scenario") -> dict[str, Any]:
+    """A TOML file's contents, or ScenarioError for a missing or malformed
+    file; `kind` names the file in the message ("design", "calibration plan")."""
+    return _read_toml(path, kind)
 
 
 _UTF8_BOM = b"\xef\xbb\xbf"
 
 
-def _read_toml(path: Path) -> dict[str, Any]:
+def _read_toml(path: Path, kind: str = "scenario") -> dict[str, Any]:
     """The TOML document of a file.  A UTF-8 byte-order mark (what some Windows
     editors write) is accepted: the rest is still UTF-8 text."""
     if path.is_dir():
-        raise ScenarioError(str(path), "(file)", "is a folder, not a scenario file")
+        raise ScenarioError(str(path), "(file)", f"is a folder, not a {kind} file")
     try:
         data = path.read_bytes()
     except FileNotFoundError:
-        raise ScenarioError(str(path), "(file)", "no such scenario file") from None
+        raise ScenarioError(str(path), "(file)", f"no such {kind} file") from None
     except OSError as exc:
         raise ScenarioError(str(path), "(file)", f"cannot be read: {exc.strerror}") from None
     if data.startswith(_UTF8_BOM):
