@@ -1,8 +1,8 @@
 /*
- * fw_app.c — the application's frame handling: the outbox, start-up, the
- * lock-step sample sequence, fault rules, navigation steps, turntable
- * commands and telemetry scheduling (see fw_app.h; parameters and commands:
- * fw_app_params.c).
+ * fw_app.c — the application's frame handling: the outbox, start-up, fault
+ * rules, navigation steps, turntable commands, telemetry scheduling and the
+ * frames coming in (see fw_app.h; the lock-step sample sequence:
+ * fw_app_sequence.c; parameters and commands: fw_app_params.c).
  */
 #include "fw_app.h"
 
@@ -15,8 +15,6 @@
 
 /* The encoder's 32-bit absolute count covers one turn. */
 #define ENCODER_RAD_PER_COUNT (FW_TWO_PI / 4294967296.0)
-/* "no value": the core holds or extrapolates (NAN itself is a float). */
-#define NOT_A_NUMBER ((double)NAN)
 
 /* ------------------------------------------------------------ the outbox */
 
@@ -260,7 +258,7 @@ void fw_app_hello(const fw_app_t *app, fw_outbox_t *out)
  * the readings does not make every later reading look like a jump; after
  * link.encoder_stale_steps rejections in a row the reading is taken as the
  * new reference (the table really is there). */
-static double encoder_for(fw_app_t *app, const fw_reorder_slot_t *slot, fw_outbox_t *out)
+double fw_app_encoder_for(fw_app_t *app, const fw_reorder_slot_t *slot, fw_outbox_t *out)
 {
     double angle;
     double predicted;
@@ -271,13 +269,13 @@ static double encoder_for(fw_app_t *app, const fw_reorder_slot_t *slot, fw_outbo
             ++app->counters.encoder_stale;
             fw_app_fault(app, out, FW_FAULT_ENCODER_STALE, "turntable encoder stale: extrapolating");
         }
-        return NOT_A_NUMBER;
+        return FW_NOT_A_NUMBER;
     }
     app->encoder_missed = 0u;
     if ((slot->encoder_status & 0x01u) != 0u) {
         ++app->counters.encoder_faults;
         fw_app_fault(app, out, FW_FAULT_ENCODER_FAULT, "turntable reports an encoder fault");
-        return NOT_A_NUMBER;
+        return FW_NOT_A_NUMBER;
     }
     angle = (double)slot->encoder_counts * ENCODER_RAD_PER_COUNT;
     if (app->have_used_encoder) {
@@ -287,7 +285,7 @@ static double encoder_for(fw_app_t *app, const fw_reorder_slot_t *slot, fw_outbo
             ++app->encoder_rejected_in_row;
             ++app->counters.encoder_jump;
             fw_app_fault(app, out, FW_FAULT_ENCODER_JUMP, "turntable encoder jumped: reading rejected");
-            return NOT_A_NUMBER;
+            return FW_NOT_A_NUMBER;
         }
         app->encoder_rate_step_rad =
             (app->encoder_rejected_in_row == 0u)
@@ -351,7 +349,7 @@ static void telemetry_due(fw_app_t *app, fw_outbox_t *out)
 /* One navigation step for sample seq; gyro == NULL fills a missing sample
  * (the core holds the last increments).  Telemetry and status go out on the
  * steps of received samples only: a long gap fill must not flood the outbox. */
-static void step(fw_app_t *app, uint32_t seq, const double *gyro, const double *accel, double encoder, fw_outbox_t *out)
+void fw_app_step(fw_app_t *app, uint32_t seq, const double *gyro, const double *accel, double encoder, fw_outbox_t *out)
 {
     const int filling = (gyro == NULL);
     rins_imu_sample_t sample;
@@ -360,8 +358,8 @@ static void step(fw_app_t *app, uint32_t seq, const double *gyro, const double *
     int rc;
     double time_s;
     for (i = 0; i < 3; ++i) {
-        sample.gyro_counts[i] = (gyro != NULL) ? gyro[i] : NOT_A_NUMBER;
-        sample.accel_counts[i] = (accel != NULL) ? accel[i] : NOT_A_NUMBER;
+        sample.gyro_counts[i] = (gyro != NULL) ? gyro[i] : FW_NOT_A_NUMBER;
+        sample.accel_counts[i] = (accel != NULL) ? accel[i] : FW_NOT_A_NUMBER;
     }
     sample.encoder_angle_rad = encoder;
     rc = rins_ins_step(&app->ins, &sample);
@@ -393,216 +391,7 @@ static void step(fw_app_t *app, uint32_t seq, const double *gyro, const double *
     }
 }
 
-/* ------------------------------------------------------- re-sequencing */
-
-/* Room in the outbox for one more step: a step may add a TT_COMMAND, two
- * status frames and one telemetry item; stepping waits for a drain rather
- * than overflow (fault texts are rare, once per kind, and only counted). */
-static int outbox_has_room(const fw_outbox_t *out)
-{
-    return out->n_frames + 4u <= FW_OUTBOX_FRAMES && out->n_telemetry < FW_OUTBOX_TELEMETRY;
-}
-
-/* Steps the head sample with what it has (its IMU sample, its encoder
- * reading if in), or fills it when its IMU sample is missing; skip (a
- * resynchronisation) releases an empty head without a step. */
-static void release_head(fw_app_t *app, fw_outbox_t *out, int skip)
-{
-    const fw_reorder_slot_t *slot = fw_reorder_head(&app->reorder);
-    const uint32_t seq = app->reorder.head;
-    if (slot->have_imu) {
-        const double gyro[3] = {(double)slot->gyro_counts[0], (double)slot->gyro_counts[1], (double)slot->gyro_counts[2]};
-        const double accel[3] = {(double)slot->accel_counts[0], (double)slot->accel_counts[1],
-                                 (double)slot->accel_counts[2]};
-        if ((slot->imu_status & 0x03u) != 0u) {
-            ++app->counters.imu_saturated;
-            fw_app_fault(app, out, FW_FAULT_IMU_SATURATED, "IMU count saturated");
-        }
-        step(app, seq, gyro, accel, encoder_for(app, slot, out), out);
-        fw_reorder_release(&app->reorder, 1);
-    } else if (skip) {
-        fw_reorder_release(&app->reorder, 0);
-        app->last_seq = seq;
-        return;
-    } else {
-        ++app->counters.imu_missing;
-        fw_app_fault(app, out, FW_FAULT_IMU_GAP, "IMU samples missing: held the last increments");
-        step(app, seq, NULL, NULL, NOT_A_NUMBER, out);
-        fw_reorder_release(&app->reorder, 0);
-    }
-    app->ack_pending = 1;
-    app->faults_step = 0u;
-}
-
-/* Files one IMU sample or encoder reading under its seq (the frame is in the
- * window: fw_reorder_place() == IN_WINDOW). */
-static void file_in_window(fw_app_t *app, int is_imu, uint32_t seq, const fw_reorder_slot_t *data, double now_s,
-                           fw_outbox_t *out)
-{
-    fw_reorder_slot_t *slot = fw_reorder_slot(&app->reorder, seq);
-    const int was_empty = !slot->have_imu && !slot->have_encoder;
-    if (is_imu) {
-        if (slot->have_imu) {
-            ++app->counters.imu_duplicate;
-            fw_app_fault(app, out, FW_FAULT_IMU_DUPLICATE, "IMU sample repeated: dropped");
-            app->ack_pending = 1;
-            app->faults_step = 0u;
-            return;
-        }
-        memcpy(slot->gyro_counts, data->gyro_counts, sizeof slot->gyro_counts);
-        memcpy(slot->accel_counts, data->accel_counts, sizeof slot->accel_counts);
-        slot->imu_status = data->imu_status;
-        slot->have_imu = 1u;
-        if (app->have_imu_seq && seq - app->highest_imu_seq >= 0x80000000u) {
-            /* a later sample came first: absorbed here, not a fault */
-            ++app->counters.imu_reordered;
-            if (!app->reorder_announced) {
-                app->reorder_announced = 1;
-                fw_app_text(app, out, FW_SEVERITY_INFO, "IMU frames out of order: re-sequenced");
-            }
-        } else {
-            app->highest_imu_seq = seq;
-            app->have_imu_seq = 1;
-        }
-    } else {
-        if (slot->have_encoder) {
-            return; /* the same reading again: nothing new */
-        }
-        slot->encoder_counts = data->encoder_counts;
-        slot->encoder_status = data->encoder_status;
-        slot->have_encoder = 1u;
-    }
-    if (was_empty) {
-        fw_reorder_touch(&app->reorder, slot, now_s);
-    }
-}
-
-/* A frame whose sample was released already: a duplicate of a stepped
- * sample, or too late for one that was filled. */
-static void on_released(fw_app_t *app, int is_imu, uint32_t seq, fw_outbox_t *out)
-{
-    if (!is_imu) {
-        return; /* a reading too late (its sample counted stale) or again: nothing to do */
-    }
-    if (fw_reorder_was_stepped(&app->reorder, seq)) {
-        ++app->counters.imu_duplicate;
-        fw_app_fault(app, out, FW_FAULT_IMU_DUPLICATE, "IMU sample repeated: dropped");
-        app->ack_pending = 1;
-    } else {
-        ++app->counters.imu_out_of_order;
-        fw_app_fault(app, out, FW_FAULT_IMU_OUT_OF_ORDER, "IMU sample out of order: dropped");
-    }
-    app->faults_step = 0u;
-}
-
-/* An IMU sample or encoder reading for seq, at wall time now_s. */
-static void on_sample_frame(fw_app_t *app, int is_imu, uint32_t seq, const fw_reorder_slot_t *data, double now_s,
-                            fw_outbox_t *out)
-{
-    if (!app->started) {
-        app->started = 1;
-    }
-    switch (fw_reorder_place(&app->reorder, seq)) {
-    case FW_REORDER_RELEASED:
-        on_released(app, is_imu, seq, out);
-        return;
-    case FW_REORDER_IN_WINDOW:
-        file_in_window(app, is_imu, seq, data, now_s, out);
-        return;
-    case FW_REORDER_AHEAD:
-    default:
-        /* The head must move first: park the frame (one at most; the
-         * platform stops giving frames while one is parked). */
-        app->parked = 1;
-        app->parked_is_imu = is_imu;
-        app->parked_seq = seq;
-        app->parked_frame = *data;
-        app->parked_frame.first_seen_s = now_s;
-        if (fw_reorder_ahead(&app->reorder, seq) - app->reorder.depth >= app->config.link.max_gap_steps) {
-            app->resync_pending = 1;
-            ++app->counters.resyncs;
-            fw_app_fault(app, out, FW_FAULT_RESYNC,
-                         (app->counters.steps == 0u) ? "IMU stream starts past sample 1: resynchronised"
-                                                     : "IMU sequence jumped: resynchronised");
-        }
-        return;
-    }
-}
-
-/* The sample at the head must be released now although a frame of it (or
- * an earlier one) is missing: the buffer is full, the run ends, or the
- * oldest frame waiting is older than link.reorder_timeout_s. */
-static int head_forced(const fw_app_t *app, double now_s)
-{
-    double oldest;
-    if (app->parked && !app->resync_pending) {
-        return 1;
-    }
-    if (app->end_pending && fw_reorder_ahead(&app->reorder, app->end_seq) < 0x80000000u) {
-        return app->end_fill || app->reorder.occupied > 0u;
-    }
-    oldest = fw_reorder_oldest_s(&app->reorder);
-    return oldest >= 0.0 && now_s - oldest > app->config.link.reorder_timeout_s;
-}
-
-/* The run end is complete once every sample through end_seq is released. */
-static void finish_end(fw_app_t *app, fw_outbox_t *out)
-{
-    char text[FW_TEXT_LEN + 1];
-    app->end_pending = 0;
-    app->ended = 1;
-    fw_app_flush_ack(app, out);
-    fw_app_status_frames(app, out);
-    (void)snprintf(text, sizeof text, "run ended: %lu samples, %lu missing", (unsigned long)app->counters.imu_received,
-                   (unsigned long)app->counters.imu_missing);
-    fw_app_text(app, out, FW_SEVERITY_NOTICE, text);
-}
-
-/* Releases what can or must be released, at most FW_APP_MAX_STEPS_PER_CALL
- * steps and while the outbox has room; returns the steps taken. */
-static uint32_t release(fw_app_t *app, double now_s, fw_outbox_t *out)
-{
-    uint32_t steps = 0u;
-    uint32_t turns = 0u; /* releases without a step (resync skips) count too: bounded either way */
-    while (turns < FW_APP_MAX_STEPS_PER_CALL && outbox_has_room(out)) {
-        const fw_reorder_slot_t *head = fw_reorder_head(&app->reorder);
-        if (app->parked) {
-            if (app->resync_pending && app->reorder.occupied == 0u) {
-                fw_reorder_jump(&app->reorder, app->parked_seq);
-                app->last_seq = app->parked_seq - 1u;
-                app->resync_pending = 0;
-            }
-            if (fw_reorder_place(&app->reorder, app->parked_seq) == FW_REORDER_IN_WINDOW) {
-                app->parked = 0;
-                file_in_window(app, app->parked_is_imu, app->parked_seq, &app->parked_frame,
-                               app->parked_frame.first_seen_s, out);
-                continue;
-            }
-        }
-        if (app->end_pending && (app->end_fill ? fw_reorder_ahead(&app->reorder, app->end_seq) >= 0x80000000u
-                                               : app->reorder.occupied == 0u)) {
-            finish_end(app, out);
-            break;
-        }
-        ++turns;
-        if (head->have_imu && head->have_encoder) {
-            release_head(app, out, 0);
-            ++steps;
-        } else if (app->resync_pending || (app->end_pending && !app->end_fill)) {
-            if (!head->have_imu && app->reorder.occupied == 0u) {
-                continue; /* nothing kept: the jump comes next turn */
-            }
-            steps += head->have_imu ? 1u : 0u;
-            release_head(app, out, 1);
-        } else if (head_forced(app, now_s)) {
-            release_head(app, out, 0);
-            ++steps;
-        } else {
-            break;
-        }
-    }
-    return steps;
-}
+/* ------------------------------------------------------------- frames in */
 
 static int length_ok(const rins_can_frame_t *frame, size_t expected)
 {
@@ -641,8 +430,8 @@ uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double no
         ++app->counters.imu_received;
         app->last_imu_wall_s = now_s;
         app->timeout_active = 0;
-        on_sample_frame(app, 1, m.seq, &data, now_s, out);
-        return release(app, now_s, out);
+        fw_app_on_sample_frame(app, 1, m.seq, &data, now_s, out);
+        return fw_app_release(app, now_s, out);
     }
     case RINS_CAN_DB_TT_ENCODER_FRAME_ID: {
         struct rins_can_db_tt_encoder_t m;
@@ -654,8 +443,8 @@ uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double no
         memset(&data, 0, sizeof data);
         data.encoder_counts = m.angle;
         data.encoder_status = m.status;
-        on_sample_frame(app, 0, m.seq, &data, now_s, out);
-        return release(app, now_s, out);
+        fw_app_on_sample_frame(app, 0, m.seq, &data, now_s, out);
+        return fw_app_release(app, now_s, out);
     }
     case RINS_CAN_DB_HOST_CONTROL_FRAME_ID: {
         struct rins_can_db_host_control_t m;
@@ -677,7 +466,7 @@ uint32_t fw_app_on_frame(fw_app_t *app, const rins_can_frame_t *frame, double no
                 ++app->counters.resyncs;
                 fw_app_fault(app, out, FW_FAULT_RESYNC, "IMU run ended far past the last sample: not filled");
             }
-            return release(app, now_s, out);
+            return fw_app_release(app, now_s, out);
         }
         if (m.command == RINS_CAN_DB_HOST_CONTROL_COMMAND_RUN_START_CHOICE) {
             fw_app_text(app, out, FW_SEVERITY_INFO, "run started");
@@ -724,7 +513,7 @@ uint32_t fw_app_poll(fw_app_t *app, double now_s, fw_outbox_t *out)
         fw_app_fault(app, out, FW_FAULT_IMU_TIMEOUT, "IMU samples late (timeout)");
         app->faults_step = 0u; /* flagged in the next ack and SYS_STATUS */
     }
-    return release(app, now_s, out);
+    return fw_app_release(app, now_s, out);
 }
 
 int fw_app_ready(const fw_app_t *app)

@@ -1,10 +1,11 @@
 /*
  * fw_internal.h — what the application's files share that is not its API:
- * constants, and the helpers fw_app.c provides to fw_app_params.c.
+ * constants, and the helpers its files provide to each other.
  */
 #ifndef FW_INTERNAL_H
 #define FW_INTERNAL_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -17,6 +18,9 @@
 #define FW_ARCSEC_PER_RAD (FW_DEG_PER_RAD * 3600.0)
 #define FW_DEG_H_PER_RAD_S (FW_DEG_PER_RAD * 3600.0)
 #define FW_MGAL_PER_M_S2 1.0e5
+
+/* "no value": the core holds or extrapolates (NAN itself is a float). */
+#define FW_NOT_A_NUMBER ((double)NAN)
 
 /* app->announced_phase before the first step's announcement. */
 #define FW_PHASE_NONE 0xFFFFFFFFu
@@ -50,6 +54,30 @@ void fw_app_refresh_periods(fw_app_t *app);
 /** Issues the rotation scheme's first command and prepares the frames
  *  announcing the firmware (app->hello: TT_COMMAND(0), FW_ACK(0)). */
 void fw_app_prepare_hello(fw_app_t *app);
+
+/** The encoder angle for the sample in slot (matched to it by seq), checked
+ *  against the prediction from the last accepted reading, or FW_NOT_A_NUMBER
+ *  (the core extrapolates); counts and flags stale, faulty and jumping
+ *  readings (fw_app.c). */
+double fw_app_encoder_for(fw_app_t *app, const fw_reorder_slot_t *slot, fw_outbox_t *out);
+
+/** One navigation step for sample seq, its turntable command and the
+ *  telemetry and status due; gyro == NULL fills a missing sample (fw_app.c). */
+void fw_app_step(fw_app_t *app, uint32_t seq, const double *gyro, const double *accel, double encoder,
+                 fw_outbox_t *out);
+
+/* --------------------------- the sample sequence (fw_app_sequence.c) */
+
+/** Files an IMU sample (is_imu) or encoder reading for seq, received at wall
+ *  time now_s: into the reorder buffer, or parked when the head must move
+ *  first (a resynchronisation when seq is far ahead); duplicates and late
+ *  frames are counted and flagged. */
+void fw_app_on_sample_frame(fw_app_t *app, int is_imu, uint32_t seq, const fw_reorder_slot_t *data, double now_s,
+                            fw_outbox_t *out);
+
+/** Releases what can or must be released, at most FW_APP_MAX_STEPS_PER_CALL
+ *  steps and while the outbox has room; returns the steps taken. */
+uint32_t fw_app_release(fw_app_t *app, double now_s, fw_outbox_t *out);
 
 /* ------------------------------------------- the INS (fw_app_align.c) */
 

@@ -9,7 +9,7 @@
  * multi-threaded drivers do it too.  So a frame is filed under its seq, and
  * the application releases the head (the lowest seq not yet released) when
  * both its frames are in, or when it must: the buffer is full, a timeout
- * passed, or the run ended (fw_app.c decides; this file only keeps).
+ * passed, or the run ended (fw_app_sequence.c decides; this file only keeps).
  *
  * A window of `depth` slots, seqs [head, head + depth), in a fixed array of
  * FW_REORDER_CAPACITY slots indexed by seq modulo the capacity: no heap, O(1)
