@@ -53,72 +53,16 @@ int rins_slcan_encode(const rins_can_frame_t *frame, char *line, size_t capacity
     return (int)n;
 }
 
-/* Hex digit values, -1 for any other byte (one load per character). */
+/* Hex digit values, -1 for any other byte (one load per character), in
+ * rows of 16 bytes from 0x00 to 0xFF. */
 #define NONE16 -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1
-static const int8_t hex_values[256] = {
-    NONE16,
-    NONE16,
-    NONE16,
-    0,
-    1,
-    2,
-    3,
-    4,
-    5,
-    6,
-    7,
-    8,
-    9,
-    -1,
-    -1,
-    -1,
-    -1,
-    -1,
-    -1,        /* '0'..'9' */
-    -1,
-    10,
-    11,
-    12,
-    13,
-    14,
-    15,
-    -1,
-    -1,
-    -1,
-    -1,
-    -1,
-    -1,
-    -1,
-    -1,
-    -1, /* 'A'..'F' */
-    NONE16,
-    -1,
-    10,
-    11,
-    12,
-    13,
-    14,
-    15,
-    -1,
-    -1,
-    -1,
-    -1,
-    -1,
-    -1,
-    -1,
-    -1,
-    -1, /* 'a'..'f' */
-    NONE16,
-    NONE16,
-    NONE16,
-    NONE16,
-    NONE16,
-    NONE16,
-    NONE16,
-    NONE16,
-    NONE16, /* 0x70..0xFF */
-};
+#define DIGITS16 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, -1, -1, -1, -1, -1, -1           /* 0x30: '0'..'9' */
+#define LETTERS16 -1, 10, 11, 12, 13, 14, 15, -1, -1, -1, -1, -1, -1, -1, -1, -1 /* 0x40, 0x60: 'A'..'F', 'a'..'f' */
+static const int8_t hex_values[256] = {NONE16, NONE16, NONE16, DIGITS16, LETTERS16, NONE16, LETTERS16, NONE16,
+                                       NONE16, NONE16, NONE16, NONE16, NONE16, NONE16, NONE16, NONE16};
 #undef NONE16
+#undef DIGITS16
+#undef LETTERS16
 
 int rins_slcan_decode(const char *line, size_t length, rins_can_frame_t *frame)
 {
