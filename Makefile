@@ -311,7 +311,7 @@ $(BUILD)/fuzz/obj/gen/%.o: $(GEN)/can/%.c $(CAN_GEN_H) | deps-test
 	@mkdir -p $(@D)
 	$(CLANG) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -I$(GEN)/can -c $< -o $@
 
-$(BUILD)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c tests/fuzz/fuzz_support.h tests/c/solution_check.h $(FUZZ_OBJ) | deps-test
+$(BUILD)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c tests/fuzz/fuzz_support.h tests/c/solution_check.h tests/c/fd_frame.h $(FUZZ_OBJ) | deps-test
 	$(CLANG) $(FUZZ_CFLAGS) -Wno-missing-prototypes -fsanitize=fuzzer $(PLATFORM_LINUX_INCLUDES) -Itests/fuzz -Itests/c \
 	  $< $(FUZZ_OBJ) -lm -o $@
 

@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "fd_frame.h"
 #include "fw_app.h"
 #include "fw_internal.h"
 #include "fw_mavlink.h"
@@ -89,11 +90,7 @@ static void step_at_rest(fixture_t *f, uint32_t seq)
     }
     memset(&e, 0, sizeof e);
     e.seq = seq;
-    memset(&fr, 0, sizeof fr);
-    fr.fd = 1u;
-    fr.brs = 1u;
-    fr.id = RINS_CAN_DB_TT_ENCODER_FRAME_ID;
-    fr.len = RINS_CAN_DB_TT_ENCODER_LENGTH;
+    fr = fd_frame(RINS_CAN_DB_TT_ENCODER_FRAME_ID, NULL, RINS_CAN_DB_TT_ENCODER_LENGTH);
     assert_true(rins_can_db_tt_encoder_pack(fr.data, &e, sizeof fr.data) > 0);
     (void)fw_app_on_frame(&f->app, &fr, 0.0, &f->out);
     memset(&m, 0, sizeof m);
@@ -105,9 +102,7 @@ static void step_at_rest(fixture_t *f, uint32_t seq)
     m.dv_2 = accel[1];
     m.dv_3 = accel[2];
     assert_int_equal(rins_can_db_imu_sample_pack(data, &m, sizeof data), (int)sizeof data);
-    fr.id = RINS_CAN_DB_IMU_SAMPLE_FRAME_ID;
-    fr.len = (uint8_t)sizeof data;
-    memcpy(fr.data, data, sizeof data);
+    fr = fd_frame(RINS_CAN_DB_IMU_SAMPLE_FRAME_ID, data, (uint8_t)sizeof data);
     (void)fw_app_on_frame(&f->app, &fr, 0.0, &f->out);
     for (i = 0; i < f->out.n_texts && f->texts_seen < 64u; ++i) {
         (void)snprintf(f->texts[f->texts_seen++], FW_TEXT_LEN + 1, "%s", f->out.texts[i].text);

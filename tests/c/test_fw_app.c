@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "fd_frame.h"
 #include "fw_app.h"
 #include "rins_can_db.h"
 
@@ -33,18 +34,6 @@ static fixture_t *setup(void)
     return &f;
 }
 
-static rins_can_frame_t frame(uint32_t id, const uint8_t *data, uint8_t len)
-{
-    rins_can_frame_t fr;
-    memset(&fr, 0, sizeof fr);
-    fr.id = id;
-    fr.fd = 1u;
-    fr.brs = 1u;
-    fr.len = len;
-    memcpy(fr.data, data, len);
-    return fr;
-}
-
 /* Drains the outbox like main.c would, keeping the texts for inspection. */
 static void drain_frames(fixture_t *f)
 {
@@ -64,7 +53,7 @@ static uint32_t send_imu(fixture_t *f, uint32_t seq, uint8_t status)
     m.status = status;
     m.dv_2 = 97930000; /* 9.793 m/s^2 * 10 ms / 1e-9 m/s */
     assert_int_equal(rins_can_db_imu_sample_pack(data, &m, sizeof data), (int)sizeof data);
-    fr = frame(RINS_CAN_DB_IMU_SAMPLE_FRAME_ID, data, (uint8_t)sizeof data);
+    fr = fd_frame(RINS_CAN_DB_IMU_SAMPLE_FRAME_ID, data, (uint8_t)sizeof data);
     f->now += STEP;
     f->out.n_telemetry = 0u; /* drained as main.c would (frames are looked at by some tests) */
     return fw_app_on_frame(&f->app, &fr, f->now, &f->out);
@@ -84,7 +73,7 @@ static rins_can_frame_t varied_imu(uint32_t seq)
     m.dv_1 = (int32_t)((seq * 15485863u) % 20001u) - 10000;
     m.dv_2 = 97930000;
     (void)rins_can_db_imu_sample_pack(data, &m, sizeof data);
-    return frame(RINS_CAN_DB_IMU_SAMPLE_FRAME_ID, data, (uint8_t)sizeof data);
+    return fd_frame(RINS_CAN_DB_IMU_SAMPLE_FRAME_ID, data, (uint8_t)sizeof data);
 }
 
 static rins_can_frame_t varied_encoder(uint32_t seq)
@@ -96,7 +85,7 @@ static rins_can_frame_t varied_encoder(uint32_t seq)
     m.seq = seq;
     m.angle = (uint32_t)floor(angle / (2.0 * TEST_PI / 4294967296.0) + 0.5);
     (void)rins_can_db_tt_encoder_pack(data, &m, sizeof data);
-    return frame(RINS_CAN_DB_TT_ENCODER_FRAME_ID, data, (uint8_t)sizeof data);
+    return fd_frame(RINS_CAN_DB_TT_ENCODER_FRAME_ID, data, (uint8_t)sizeof data);
 }
 
 /* Gives a frame the way main.c does: only while the app is ready, polling
@@ -132,7 +121,7 @@ static uint32_t end_run(fixture_t *f, uint32_t last_seq)
     m.command = 2u;
     m.last_seq = last_seq;
     (void)rins_can_db_host_control_pack(data, &m, sizeof data);
-    fr = frame(RINS_CAN_DB_HOST_CONTROL_FRAME_ID, data, (uint8_t)sizeof data);
+    fr = fd_frame(RINS_CAN_DB_HOST_CONTROL_FRAME_ID, data, (uint8_t)sizeof data);
     steps = give(f, &fr);
     while (!f->app.ended) {
         drain_frames(f);
@@ -158,7 +147,7 @@ static void send_encoder(fixture_t *f, uint32_t seq, double angle_rad, uint8_t s
     m.angle = (uint32_t)fmod(floor(a / (2.0 * TEST_PI / 4294967296.0) + 0.5), 4294967296.0);
     m.status = status;
     assert_int_equal(rins_can_db_tt_encoder_pack(data, &m, sizeof data), (int)sizeof data);
-    fr = frame(RINS_CAN_DB_TT_ENCODER_FRAME_ID, data, (uint8_t)sizeof data);
+    fr = fd_frame(RINS_CAN_DB_TT_ENCODER_FRAME_ID, data, (uint8_t)sizeof data);
     (void)fw_app_on_frame(&f->app, &fr, f->now, &f->out);
 }
 
@@ -393,7 +382,7 @@ static void test_any_arrival_order_gives_the_bits_of_the_ordered_run(void **stat
                 imu_duplicates += block[j].id == RINS_CAN_DB_IMU_SAMPLE_FRAME_ID;
             }
             if ((i + j) % 100u == 0u) {
-                shuffled[n++] = frame(0x7ABu, eight, 8u); /* foreign traffic */
+                shuffled[n++] = fd_frame(0x7ABu, eight, 8u); /* foreign traffic */
                 ++foreign;
             }
         }
@@ -507,14 +496,14 @@ static void test_unknown_and_malformed_frames(void **state)
     const uint8_t eight[8] = {0};
     rins_can_frame_t fr;
     (void)state;
-    fr = frame(0x7ABu, eight, 8u);
+    fr = fd_frame(0x7ABu, eight, 8u);
     assert_int_equal(fw_app_on_frame(&f->app, &fr, 0.0, &f->out), 0u);
-    fr = frame(RINS_CAN_DB_IMU_SAMPLE_FRAME_ID, eight, 8u); /* an IMU id with 8 bytes */
+    fr = fd_frame(RINS_CAN_DB_IMU_SAMPLE_FRAME_ID, eight, 8u); /* an IMU id with 8 bytes */
     assert_int_equal(fw_app_on_frame(&f->app, &fr, 0.0, &f->out), 0u);
-    fr = frame(RINS_CAN_DB_TT_ENCODER_FRAME_ID, eight, 8u);
+    fr = fd_frame(RINS_CAN_DB_TT_ENCODER_FRAME_ID, eight, 8u);
     fr.fd = 0u; /* classic, wrong length */
     (void)fw_app_on_frame(&f->app, &fr, 0.0, &f->out);
-    fr = frame(0x100u, eight, 8u);
+    fr = fd_frame(0x100u, eight, 8u);
     fr.extended = 1u;
     (void)fw_app_on_frame(&f->app, &fr, 0.0, &f->out);
     assert_int_equal(f->app.counters.unknown_frames, 2u);
@@ -537,7 +526,7 @@ static void test_end_of_run_fills_the_tail_and_reports(void **state)
     m.command = 2u;
     m.last_seq = 6u;
     assert_int_equal(rins_can_db_host_control_pack(data, &m, sizeof data), (int)sizeof data);
-    fr = frame(RINS_CAN_DB_HOST_CONTROL_FRAME_ID, data, (uint8_t)sizeof data);
+    fr = fd_frame(RINS_CAN_DB_HOST_CONTROL_FRAME_ID, data, (uint8_t)sizeof data);
     assert_int_equal(fw_app_on_frame(&f->app, &fr, 1.0, &f->out), 4u);
     assert_true(f->app.ended);
     assert_int_equal(f->app.counters.imu_missing, 4u);

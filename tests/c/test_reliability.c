@@ -22,6 +22,7 @@
 #include <unistd.h>
 
 #include "config_file.h"
+#include "fd_frame.h"
 #include "fw_app.h"
 #include "rins/rins_nav.h"
 #include "rins/rins_telemetry.h"
@@ -46,16 +47,11 @@ static fw_app_t *make_app(const fw_config_t *cfg)
 static rins_can_frame_t imu_frame(uint32_t seq, int32_t dv_1, int32_t dv_2)
 {
     struct rins_can_db_imu_sample_t m;
-    rins_can_frame_t fr;
+    rins_can_frame_t fr = fd_frame(RINS_CAN_DB_IMU_SAMPLE_FRAME_ID, NULL, RINS_CAN_DB_IMU_SAMPLE_LENGTH);
     memset(&m, 0, sizeof m);
-    memset(&fr, 0, sizeof fr);
     m.seq = seq;
     m.dv_1 = dv_1;
     m.dv_2 = dv_2;
-    fr.id = RINS_CAN_DB_IMU_SAMPLE_FRAME_ID;
-    fr.fd = 1u;
-    fr.brs = 1u;
-    fr.len = RINS_CAN_DB_IMU_SAMPLE_LENGTH;
     assert_int_equal(rins_can_db_imu_sample_pack(fr.data, &m, sizeof fr.data), RINS_CAN_DB_IMU_SAMPLE_LENGTH);
     return fr;
 }
@@ -95,14 +91,9 @@ static void give_sample(fw_app_t *app, uint32_t seq, int32_t dv_1, int32_t dv_2,
                         void (*inspect)(const fw_app_t *, const fw_outbox_t *, void *), void *context)
 {
     struct rins_can_db_tt_encoder_t e;
-    rins_can_frame_t fr;
+    rins_can_frame_t fr = fd_frame(RINS_CAN_DB_TT_ENCODER_FRAME_ID, NULL, RINS_CAN_DB_TT_ENCODER_LENGTH);
     memset(&e, 0, sizeof e);
-    memset(&fr, 0, sizeof fr);
     e.seq = seq;
-    fr.id = RINS_CAN_DB_TT_ENCODER_FRAME_ID;
-    fr.fd = 1u;
-    fr.brs = 1u;
-    fr.len = RINS_CAN_DB_TT_ENCODER_LENGTH;
     assert_int_equal(rins_can_db_tt_encoder_pack(fr.data, &e, sizeof fr.data), RINS_CAN_DB_TT_ENCODER_LENGTH);
     give_frame(app, &fr, now_s, inspect, context);
     fr = imu_frame(seq, dv_1, dv_2);

@@ -13,6 +13,7 @@
  */
 #include "fuzz_support.h"
 
+#include "fd_frame.h"
 #include "fw_app.h"
 #include "fw_mavlink.h"
 #include "rins_can_db.h"
@@ -53,17 +54,6 @@ static void drain(fw_app_t *app, fw_outbox_t *out)
 static int rate_ok(double hz, double step_s)
 {
     return hz == 0.0 || (hz >= FW_TELEMETRY_MIN_HZ && hz <= FW_TELEMETRY_MAX_HZ && hz <= 1.0 / step_s * (1.0 + 1e-6));
-}
-
-static rins_can_frame_t frame_of(uint32_t id, uint8_t len)
-{
-    rins_can_frame_t fr;
-    memset(&fr, 0, sizeof fr);
-    fr.id = id;
-    fr.fd = 1u;
-    fr.brs = 1u;
-    fr.len = len;
-    return fr;
 }
 
 /* A sequence number near the last one (most of the time) or anywhere. */
@@ -110,7 +100,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         case 1:
         case 2: { /* IMU sample */
             struct rins_can_db_imu_sample_t m;
-            rins_can_frame_t fr = frame_of(RINS_CAN_DB_IMU_SAMPLE_FRAME_ID, RINS_CAN_DB_IMU_SAMPLE_LENGTH);
+            rins_can_frame_t fr = fd_frame(RINS_CAN_DB_IMU_SAMPLE_FRAME_ID, NULL, RINS_CAN_DB_IMU_SAMPLE_LENGTH);
             seq = next_seq(&r, seq);
             m.seq = seq;
             m.status = fuzz_u8(&r);
@@ -126,7 +116,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         case 3: { /* encoder reading, mostly for the next sample */
             struct rins_can_db_tt_encoder_t m;
-            rins_can_frame_t fr = frame_of(RINS_CAN_DB_TT_ENCODER_FRAME_ID, RINS_CAN_DB_TT_ENCODER_LENGTH);
+            rins_can_frame_t fr = fd_frame(RINS_CAN_DB_TT_ENCODER_FRAME_ID, NULL, RINS_CAN_DB_TT_ENCODER_LENGTH);
             m.seq = (fuzz_u8(&r) < 200u) ? seq + 1u : fuzz_u32(&r);
             m.angle = fuzz_u32(&r);
             m.rate = (int16_t)fuzz_u16(&r);
@@ -137,7 +127,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         case 4: { /* run control */
             struct rins_can_db_host_control_t m;
-            rins_can_frame_t fr = frame_of(RINS_CAN_DB_HOST_CONTROL_FRAME_ID, RINS_CAN_DB_HOST_CONTROL_LENGTH);
+            rins_can_frame_t fr = fd_frame(RINS_CAN_DB_HOST_CONTROL_FRAME_ID, NULL, RINS_CAN_DB_HOST_CONTROL_LENGTH);
             m.command = fuzz_u8(&r) % 4u;
             m.last_seq = next_seq(&r, seq);
             (void)rins_can_db_host_control_pack(fr.data, &m, sizeof fr.data);
@@ -145,7 +135,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             break;
         }
         case 5: { /* any frame */
-            rins_can_frame_t fr = frame_of(fuzz_u16(&r), fuzz_u8(&r));
+            rins_can_frame_t fr = fd_frame(fuzz_u16(&r), NULL, fuzz_u8(&r));
             fr.extended = fuzz_u8(&r) & 1u;
             fr.fd = fuzz_u8(&r) & 1u;
             fr.id &= fr.extended ? RINS_CAN_EFF_MAX_ID : RINS_CAN_SFF_MAX_ID;
