@@ -18,6 +18,7 @@
  * them (and the probed types) with the DBC.
  */
 
+#include <ctype.h>
 #include <errno.h>
 #include <inttypes.h>
 #include <stddef.h>
@@ -369,18 +370,14 @@ static void print_field(const unsigned char *base, const struct field *f)
     }
 }
 
-static int hex_digit(char c)
+/* The byte of two hex digits at text, or -1 (the C library's digits). */
+static int hex_byte(const char *text)
 {
-    if (c >= '0' && c <= '9') {
-        return c - '0';
+    const char pair[3] = {text[0], text[1], '\0'};
+    if (!isxdigit((unsigned char)pair[0]) || !isxdigit((unsigned char)pair[1])) {
+        return -1;
     }
-    if (c >= 'a' && c <= 'f') {
-        return c - 'a' + 10;
-    }
-    if (c >= 'A' && c <= 'F') {
-        return c - 'A' + 10;
-    }
-    return -1;
+    return (int)strtoul(pair, NULL, 16);
 }
 
 static void do_list(void)
@@ -463,13 +460,12 @@ static void do_unpack(char **tokens, size_t ntokens)
     }
     len /= 2u;
     for (i = 0u; i < len; i++) {
-        int hi = hex_digit(tokens[2][2u * i]);
-        int lo = hex_digit(tokens[2][2u * i + 1u]);
-        if (hi < 0 || lo < 0) {
+        const int byte = hex_byte(&tokens[2][2u * i]);
+        if (byte < 0) {
             printf("error bad hex data\n");
             return;
         }
-        data[i] = (uint8_t)(((unsigned)hi << 4) | (unsigned)lo);
+        data[i] = (uint8_t)byte;
     }
     if (len != m->length) {
         printf("error %s is %zu bytes, %zu given\n", m->name, m->length, len);
