@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -78,8 +79,20 @@ class TurntableConfig:
     encoder_delay_s: float = 0.0
 
 
-ORTHOGONAL_ALPHA_RAD = (0.0, 90.0 * units.DEG, 0.0)
-ORTHOGONAL_BETA_RAD = (0.0, 0.0, 90.0 * units.DEG)
+Vector3 = tuple[float, float, float]  # one value per sensor axis (or per x, y, z)
+
+
+def vector3(values: Iterable[float]) -> Vector3:
+    """Three values as a Vector3 (floats); ValueError for another count."""
+    v = tuple(float(x) for x in values)
+    if len(v) != 3:
+        raise ValueError(f"expected 3 values (one per axis), got {len(v)}")
+    return v[0], v[1], v[2]
+
+
+ZERO3: Vector3 = (0.0, 0.0, 0.0)
+ORTHOGONAL_ALPHA_RAD: Vector3 = (0.0, 90.0 * units.DEG, 0.0)
+ORTHOGONAL_BETA_RAD: Vector3 = (0.0, 0.0, 90.0 * units.DEG)
 
 
 @dataclass(frozen=True)
@@ -88,15 +101,15 @@ class TriadConfig:
     error model (Eq. 1 per sensor axis), all SI.  Rates are rad/s for gyros
     and m/s^2 for accelerometers; lsb is rad or m/s per count."""
 
-    alpha_rad: tuple[float, float, float] = ORTHOGONAL_ALPHA_RAD
-    beta_rad: tuple[float, float, float] = ORTHOGONAL_BETA_RAD
+    alpha_rad: Vector3 = ORTHOGONAL_ALPHA_RAD
+    beta_rad: Vector3 = ORTHOGONAL_BETA_RAD
     model: str = "physical"  # physical | paper
-    bias: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    scale_factor: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    misalignment_rad: tuple[tuple[float, float, float], ...] = ((0.0,) * 3,) * 3
-    noise: tuple[float, float, float] = (0.0, 0.0, 0.0)  # sigma of the white rate error at the sample rate
-    random_walk: tuple[float, float, float] = (0.0, 0.0, 0.0)  # ARW rad/sqrt(s) or VRW m/s/sqrt(s)
-    bias_instability: tuple[float, float, float] = (0.0, 0.0, 0.0)  # Gauss-Markov sigma
+    bias: Vector3 = ZERO3
+    scale_factor: Vector3 = ZERO3
+    misalignment_rad: tuple[Vector3, ...] = (ZERO3,) * 3
+    noise: Vector3 = ZERO3  # sigma of the white rate error at the sample rate
+    random_walk: Vector3 = ZERO3  # ARW rad/sqrt(s) or VRW m/s/sqrt(s)
+    bias_instability: Vector3 = ZERO3  # Gauss-Markov sigma
     correlation_time_s: float = 3600.0
     lsb: float = 1e-10
 
@@ -138,12 +151,12 @@ class AlignmentConfig:
     displacement_sigma_m: float = 1.0
     initial_tilt_sigma_rad: float = 0.2 * units.DEG
     initial_heading_sigma_rad: float = 2.0 * units.DEG
-    gyro_random_walk: tuple[float, float, float] | None = None
-    accel_random_walk: tuple[float, float, float] | None = None
-    gyro_bias_sigma: tuple[float, float, float] | None = None
-    accel_bias_sigma: tuple[float, float, float] | None = None
-    gyro_bias_instability: tuple[float, float, float] | None = None
-    accel_bias_instability: tuple[float, float, float] | None = None
+    gyro_random_walk: Vector3 | None = None
+    accel_random_walk: Vector3 | None = None
+    gyro_bias_sigma: Vector3 | None = None
+    accel_bias_sigma: Vector3 | None = None
+    gyro_bias_instability: Vector3 | None = None
+    accel_bias_instability: Vector3 | None = None
     correlation_time_s: float | None = None
 
 
@@ -179,20 +192,17 @@ class Scenario:
         """The same scenario with perfect sensors and encoder."""
         return replace(
             self,
-            gyro=replace(self.gyro, **_NO_ERRORS),
-            accel=replace(self.accel, **_NO_ERRORS),
+            gyro=_without_errors(self.gyro),
+            accel=_without_errors(self.accel),
             turntable=replace(self.turntable, encoder_bias_rad=0.0, encoder_noise_rad=0.0),
         )
 
 
-_NO_ERRORS = dict(
-    bias=(0.0, 0.0, 0.0),
-    scale_factor=(0.0, 0.0, 0.0),
-    misalignment_rad=((0.0,) * 3,) * 3,
-    noise=(0.0, 0.0, 0.0),
-    random_walk=(0.0, 0.0, 0.0),
-    bias_instability=(0.0, 0.0, 0.0),
-)
+def _without_errors(triad: TriadConfig) -> TriadConfig:
+    """The triad with a perfect error model (its installation and lsb kept)."""
+    return replace(triad, bias=ZERO3, scale_factor=ZERO3, misalignment_rad=(ZERO3,) * 3, noise=ZERO3,
+                   random_walk=ZERO3, bias_instability=ZERO3)
+
 
 # ------------------------------------------------------------------- schema
 
@@ -664,10 +674,12 @@ def _check_consistency(s: Scenario, path: Path, flat: dict[str, tuple[Any, str]]
         if not kappa <= limit:
             raise ScenarioError(origin(f"{name}.alpha"), f"{name}.alpha/beta", f"installation is near-singular: condition number {kappa:.3g} > {limit:g} (axes nearly coplanar)")
     if s.duration_s * s.rate_hz < 1:
-        raise ScenarioError(origin("duration"), "duration", duration_problem(s.duration_s, s.rate_hz))
+        problem = duration_problem(s.duration_s, s.rate_hz)
+        assert problem is not None  # duration_problem reports any run shorter than one step
+        raise ScenarioError(origin("duration"), "duration", problem)
     _check_trajectory_keys(s, flat, origin)
     if s.alignment is not None:
-        _check_alignment(s, origin)
+        _check_alignment(s, s.alignment, origin)
 
 
 _OSCILLATION = ("roll_amplitude", "roll_period", "pitch_amplitude", "pitch_period", "yaw_amplitude", "yaw_period",
@@ -682,7 +694,7 @@ _KIND_KEYS = {
 }
 
 
-def _check_trajectory_keys(s: Scenario, flat: dict[str, tuple[Any, str]], origin) -> None:
+def _check_trajectory_keys(s: Scenario, flat: dict[str, tuple[Any, str]], origin: Callable[[str], str]) -> None:
     """Keys that belong to one trajectory kind are an error with another."""
     for key, kinds in _KIND_KEYS.items():
         dotted = f"trajectory.{key}"
@@ -717,8 +729,8 @@ def _whole_multiple(period: float, unit: float) -> bool:
     return round(k) >= 1 and abs(k - round(k)) <= 1e-9 * round(k)
 
 
-def _check_alignment(s: Scenario, origin) -> None:
-    a = s.alignment
+def _check_alignment(s: Scenario, a: AlignmentConfig, origin: Callable[[str], str]) -> None:
+    """The [alignment] table `a` of scenario `s` against its other fields."""
     if a.fine_min_time_s > a.fine_time_s:
         raise ScenarioError(origin("alignment.fine_min_time"), "alignment.fine_min_time",
                             f"must not exceed alignment.fine_time ({a.fine_time_s / 60:g} min)")
