@@ -454,7 +454,7 @@ class Navigator(_CoreInstance):
 class InsRunResult(RunResult):
     """RunResult with the alignment status at each output."""
 
-    statuses: np.ndarray | None = None  # structured, INS_STATUS_DTYPE
+    statuses: np.ndarray  # structured, INS_STATUS_DTYPE
 
 
 class Ins(_CoreInstance):

@@ -27,7 +27,7 @@ from . import core
 from .io.navigation import wrap_pi
 from .sim import earth
 from .sim.rotations import attitude_error_n, dcm_b_s, quat_to_dcm
-from .sim.scenario import AlignmentConfig, Scenario, TriadConfig
+from .sim.scenario import AlignmentConfig, Scenario, TriadConfig, Vector3, vector3
 from .sim.simulation import SimChunk, Simulation
 from .sim.trajectory import make_trajectory
 
@@ -95,11 +95,30 @@ def nav_config(scenario: Scenario, initial_encoder_rad: float) -> core.NavConfig
 
 
 # Floors of the data sheet the filter is told when the scenario's error model
-# has none of an error (the filter needs a positive noise and prior).
-_FLOOR = {"gyro_random_walk": 1e-12, "accel_random_walk": 1e-9, "gyro_bias_sigma": 1e-11, "accel_bias_sigma": 1e-7}
+# has none of an error (the filter needs a positive noise and prior):
+# (random walk, bias sigma) per triad.
+_FLOOR = {"gyro": (1e-12, 1e-11), "accel": (1e-9, 1e-7)}
 
 
-def data_sheet(scenario: Scenario) -> dict[str, tuple[float, float, float] | float]:
+@dataclass(frozen=True)
+class TriadSheet:
+    """One triad's errors as the firmware's filter is told them, per sensor axis (SI)."""
+
+    random_walk: Vector3
+    bias_sigma: Vector3
+    bias_instability: Vector3
+
+
+@dataclass(frozen=True)
+class DataSheet:
+    """The data sheet the firmware's filter is told (rins_alignment_plan_t's sensor specs)."""
+
+    gyro: TriadSheet
+    accel: TriadSheet
+    correlation_time_s: float
+
+
+def data_sheet(scenario: Scenario) -> DataSheet:
     """The sensor errors the firmware is told for its filter, per sensor axis,
     when the [alignment] table does not say: the scenario's own error model
     (white noise as the random walk sigma sqrt(T), combined with the random
@@ -108,26 +127,22 @@ def data_sheet(scenario: Scenario) -> dict[str, tuple[float, float, float] | flo
     s = scenario
     a = s.alignment or AlignmentConfig()
     root_t = math.sqrt(s.step_s)
+    known = s.navigation.calibration == "perfect"
 
-    def walk(t: TriadConfig) -> tuple[float, float, float]:
-        return tuple(math.hypot(n * root_t, w) for n, w in zip(t.noise, t.random_walk))
+    def triad_sheet(name: str, t: TriadConfig, random_walk: Vector3 | None, bias_sigma: Vector3 | None,
+                    bias_instability: Vector3 | None) -> TriadSheet:
+        walk_floor, bias_floor = _FLOOR[name]
+        walk = random_walk or vector3(math.hypot(n * root_t, w) for n, w in zip(t.noise, t.random_walk))
+        sigma = bias_sigma or vector3(0.0 if known else abs(b) for b in t.bias)
+        return TriadSheet(random_walk=vector3(max(v, walk_floor) for v in walk),
+                          bias_sigma=vector3(max(v, bias_floor) for v in sigma),
+                          bias_instability=bias_instability or t.bias_instability)
 
-    def bias(t: TriadConfig) -> tuple[float, float, float]:
-        known = s.navigation.calibration == "perfect"
-        return tuple(0.0 if known else abs(b) for b in t.bias)
-
-    sheet = {
-        "gyro_random_walk": a.gyro_random_walk or walk(s.gyro),
-        "accel_random_walk": a.accel_random_walk or walk(s.accel),
-        "gyro_bias_sigma": a.gyro_bias_sigma or bias(s.gyro),
-        "accel_bias_sigma": a.accel_bias_sigma or bias(s.accel),
-        "gyro_bias_instability": a.gyro_bias_instability or s.gyro.bias_instability,
-        "accel_bias_instability": a.accel_bias_instability or s.accel.bias_instability,
-        "correlation_time_s": a.correlation_time_s or s.gyro.correlation_time_s,
-    }
-    for key, floor in _FLOOR.items():
-        sheet[key] = tuple(max(v, floor) for v in sheet[key])
-    return sheet
+    return DataSheet(
+        gyro=triad_sheet("gyro", s.gyro, a.gyro_random_walk, a.gyro_bias_sigma, a.gyro_bias_instability),
+        accel=triad_sheet("accel", s.accel, a.accel_random_walk, a.accel_bias_sigma, a.accel_bias_instability),
+        correlation_time_s=a.correlation_time_s or s.gyro.correlation_time_s,
+    )
 
 
 def alignment_plan(scenario: Scenario) -> core.AlignmentPlan:
@@ -142,13 +157,12 @@ def alignment_plan(scenario: Scenario) -> core.AlignmentPlan:
     plan.measurements = {"velocity": core.MEASURE_VELOCITY, "displacement": core.MEASURE_DISPLACEMENT,
                          "both": core.MEASURE_VELOCITY | core.MEASURE_DISPLACEMENT}[a.measurements]
     sheet = data_sheet(scenario)
-    for triad in ("gyro", "accel"):
-        spec = getattr(plan, triad)
+    for spec, triad in ((plan.gyro, sheet.gyro), (plan.accel, sheet.accel)):
         for i in range(3):
-            spec.random_walk[i] = sheet[f"{triad}_random_walk"][i]
-            spec.bias_sigma[i] = sheet[f"{triad}_bias_sigma"][i]
-            spec.bias_instability[i] = sheet[f"{triad}_bias_instability"][i]
-    plan.correlation_time_s = sheet["correlation_time_s"]
+            spec.random_walk[i] = triad.random_walk[i]
+            spec.bias_sigma[i] = triad.bias_sigma[i]
+            spec.bias_instability[i] = triad.bias_instability[i]
+    plan.correlation_time_s = sheet.correlation_time_s
     return plan
 
 
