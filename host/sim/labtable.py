@@ -43,7 +43,7 @@ from . import earth
 from .calplan import CalibrationPlan, TriadTruthSpec
 from .imu import _GL_W, _GL_X, SensorTriad
 from .installation import measurement_matrix
-from .scenario import TriadConfig
+from .scenario import TriadConfig, vector3
 from .turntable import TurntableState, plan_move, plan_rate_change, propagate
 
 TWO_PI = 2.0 * math.pi
@@ -401,11 +401,11 @@ def _draw_triad(drawing: TriadConfig, spec: TriadTruthSpec, rng: np.random.Gener
     g = rng.standard_normal((3, 3))
     config = replace(
         drawing,
-        alpha_rad=tuple(float(x) for x in np.asarray(drawing.alpha_rad) + spec.installation_rad * d_alpha),
-        beta_rad=tuple(float(x) for x in np.asarray(drawing.beta_rad) + spec.installation_rad * d_beta),
-        scale_factor=tuple(float(x) for x in spec.scale_factor * k),
+        alpha_rad=vector3(np.asarray(drawing.alpha_rad) + spec.installation_rad * d_alpha),
+        beta_rad=vector3(np.asarray(drawing.beta_rad) + spec.installation_rad * d_beta),
+        scale_factor=vector3(spec.scale_factor * k),
         misalignment_rad=((0.0,) * 3,) * 3,  # the non-orthogonality is in alpha, beta
-        bias=tuple(float(x) for x in spec.bias * b),
+        bias=vector3(spec.bias * b),
         bias_instability=(0.0, 0.0, 0.0),  # the LS model assumes white noise (docs/calibration.md)
     )
     return TriadTruth(config, spec.asymmetry * a, spec.g_sensitivity * g if gyro else np.zeros((3, 3)))
