@@ -167,6 +167,7 @@ def alignment_only_scenario(s: sc.Scenario) -> sc.Scenario:
     if not s.self_aligned:
         s = with_self_alignment(s)
     plan = s.alignment
+    assert plan is not None  # a self-aligned scenario has its [alignment] table
     return replace(s, duration_s=plan.coarse_time_s + plan.fine_time_s + plan.filter_period_s)
 
 
