@@ -52,12 +52,14 @@ def plan_rate_change(omega_from: float, omega_to: float, accel_limit: float, ste
     return np.full(n, delta / (n * step_s))
 
 
-def plan_move(angle: float, rate_limit: float, accel_limit: float, step_s: float) -> np.ndarray:
+def plan_move(angle: float | np.longdouble, rate_limit: float, accel_limit: float, step_s: float) -> np.ndarray:
     """Per-step accelerations of a rest-to-rest move by `angle` (signed, rad):
     accelerate n_a steps, cruise n_c steps, decelerate n_a steps, with the
     cruise rate lowered just enough that the move ends exactly on a sample
-    (the angle covered is omega' T (n_a + n_c), see the module comment)."""
-    distance = abs(angle)
+    (the angle covered is omega' T (n_a + n_c), see the module comment).
+    The angle may be an np.longdouble (CommandFollower's, from the table's
+    extended-precision angle): the plan is then computed in that precision."""
+    distance = angle if angle >= 0 else -angle  # abs(angle), written so that mypy keeps the union's type
     if distance == 0.0:
         return np.zeros(0)
     sign = 1.0 if angle > 0 else -1.0
@@ -205,6 +207,7 @@ class CommandFollower:
             stop = plan_rate_change(omega, 0.0, c.acceleration_rad_s2, self.step_s)
             travelled = propagate(TurntableState(0.0, omega), stop, self.step_s)[0][-1] if stop.size else 0.0
             theta_stop = self.state.theta_rad + float(travelled)
+            move: float | np.longdouble  # POSITION: np.longdouble once the table has moved (theta_stop)
             if cmd.mode == MODE_MOVE:
                 move = cmd.angle_rad
             else:
@@ -229,7 +232,7 @@ class CommandFollower:
         return take
 
 
-def angle_at(theta_prev: np.ndarray, omega_prev: np.ndarray, accel: np.ndarray, tau: np.ndarray) -> np.ndarray:
+def angle_at(theta_prev: np.ndarray, omega_prev: np.ndarray, accel: np.ndarray, tau: np.ndarray | float) -> np.ndarray:
     """Angle tau seconds after a sample instant, within the following step."""
     return theta_prev + omega_prev * tau + 0.5 * accel * tau * tau
 
@@ -273,7 +276,7 @@ class Encoder:
         # single-precision standard normals times the noise in single
         # precision: plenty for an angle noise
         draws = self._no_draws
-        if c.encoder_noise_rad > 0.0:
+        if self._stream is not None:  # (made when the encoder has noise)
             if self._draws.size < n:
                 self._draws = np.empty(n, dtype=np.float32)
             draws = self._stream.standard_normal_f32(n, self._draws)
