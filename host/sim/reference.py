@@ -8,7 +8,9 @@ Only what the compiled path replaced is copied here: the turntable's
 per-step plan and propagation, the stationary ideal increments, the triads'
 error model and quantisation, the encoder, the chunk loop.  The rest (the
 truth trajectories, the moving-vehicle quadrature, the installation) is
-numpy in both and imported.
+numpy in both and imported.  The triad and the encoder are called as the
+compiled ones are (imu.SensorTriad.measure, turntable.Encoder.read): the
+same arguments and array shapes, the numpy arithmetic of 0ac5e10 inside.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from . import imu, simulation
+from . import imu, simulation, turntable
 from .imu import _GL_W, _GL_X, GM_UPDATE_S, INT32_MAX, body_rate_and_specific_force, moving_increments
 from .scenario import Scenario, TriadConfig, TurntableConfig
 from .simulation import SimChunk
@@ -96,7 +98,7 @@ def ideal_increments(trajectory: Trajectory, t_start: np.ndarray, step_s: float,
 
 class SensorTriad(imu.SensorTriad):
     """The numpy error model: the compiled triad's set-up (unchanged), numpy's
-    draws and loops."""
+    draws and loops (on the increments sensor-major, (3, n), as 0ac5e10 had them)."""
 
     def __init__(self, config: TriadConfig, step_s: float, noise_rng: np.random.Generator, gm_rng: np.random.Generator):
         super().__init__(config, step_s, noise_rng, gm_rng)
@@ -122,7 +124,18 @@ class SensorTriad(imu.SensorTriad):
         node_t = (st.first_node + np.arange(st.nodes.shape[0])) * GM_UPDATE_S
         return np.stack([np.interp(t, node_t, st.nodes[:, i]) for i in range(3)])
 
-    def measure(self, x: np.ndarray, t_mid: np.ndarray) -> np.ndarray:
+    def measure(self, x: np.ndarray, first_step: int, out: np.ndarray | None = None) -> np.ndarray:
+        """imu.SensorTriad.measure: counts (n, 3) for the increments x (n, 3)."""
+        n = x.shape[0]
+        steps = np.arange(first_step, first_step + n)
+        t_mid = (steps - 1) * self.step_s + 0.5 * self.step_s  # the sample times, the steps' midpoints
+        counts = self._measure(np.ascontiguousarray(x.T), t_mid).T
+        if out is None:
+            return np.ascontiguousarray(counts)
+        out[...] = counts
+        return out
+
+    def _measure(self, x: np.ndarray, t_mid: np.ndarray) -> np.ndarray:
         e = self.error_matrix / self.config.lsb
         bias = self.bias_increment / self.config.lsb
         y = np.empty_like(x)
@@ -166,13 +179,23 @@ def make_triads(scenario: Scenario) -> tuple[SensorTriad, SensorTriad, np.random
     return gyro, accel, rng[4]
 
 
-class Encoder:
+class Encoder(turntable.Encoder):
+    """The numpy encoder: numpy's draws from the Generator itself."""
+
     def __init__(self, config: TurntableConfig, step_s: float, rng: np.random.Generator):
-        self.config = config
-        self.step_s = step_s
+        super().__init__(config, step_s, rng)  # (its stream copies the generator's state, does not advance it)
         self.rng = rng
 
-    def read(self, theta_prev, omega_prev, accel, theta_next, omega_next, accel_next) -> np.ndarray:
+    def read(self, theta_prev, omega_prev, accel, theta_next, omega_next, accel_next,
+             out: np.ndarray | None = None) -> np.ndarray:
+        """turntable.Encoder.read: the readings (n,), written in out if given."""
+        reading = self._read(theta_prev, omega_prev, accel, theta_next, omega_next, accel_next)
+        if out is None:
+            return reading
+        out[...] = reading
+        return out
+
+    def _read(self, theta_prev, omega_prev, accel, theta_next, omega_next, accel_next) -> np.ndarray:
         c = self.config
         delay = c.encoder_delay_s
         if delay == 0.0:
@@ -234,14 +257,13 @@ class Simulation(simulation.Simulation):
         steps = np.arange(first, first + n)
         t_start = (steps - 1) * step
         dtheta, dv = ideal_increments(self.trajectory, t_start, step, theta_prev, omega_prev, accel)
-        t_mid = t_start + 0.5 * step
 
         def accel_and_encoder():
-            counts = np.ascontiguousarray(self.accel.measure(dv, t_mid).T)
+            counts = self.accel.measure(dv.T, first)
             return counts, self.encoder.read(theta_prev, omega_prev, accel, theta_end, omega_end, accel_all[1:])
 
         job = self._pool.submit(accel_and_encoder)
-        gyro_counts = np.ascontiguousarray(self.gyro.measure(dtheta, t_mid).T)
+        gyro_counts = self.gyro.measure(dtheta.T, first)
         accel_counts, encoder = job.result()
         out_mask = steps % self.output_every == 0
         out_steps = steps[out_mask]
