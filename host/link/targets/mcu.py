@@ -40,12 +40,16 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import can
 
 from .. import slcan
 from ..hil.errors import HilError
 from ..mavlink_tcp import TcpMavlinkMonitor
+
+if TYPE_CHECKING:
+    import numpy as np
 
 REPO = Path(__file__).resolve().parents[3]
 IMAGE = REPO / "build" / "mcu" / "rins-fw-m7.elf"
@@ -97,11 +101,11 @@ class QemuBoard:
     icount: bool = True
     bench_block: Path | None = None
     console_log: Path | None = None
-    process: subprocess.Popen | None = None
+    process: subprocess.Popen[bytes] | None = None
     console: list[str] = field(default_factory=list)
     ports: list[int] = field(default_factory=list)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._tmp = tempfile.TemporaryDirectory(prefix="rins-mcu-")
         self._console_thread: threading.Thread | None = None
         self._stderr: list[str] = []
@@ -135,17 +139,26 @@ class QemuBoard:
         self._console_thread = threading.Thread(target=self._read_console, name="rins-mcu-console", daemon=True)
         self._console_thread.start()
 
+    def qemu(self) -> subprocess.Popen[bytes]:
+        """The QEMU process; BoardError before start()."""
+        if self.process is None:
+            raise BoardError("QEMU is not started (QemuBoard.start() first)")
+        return self.process
+
     def next_port(self, timeout_s: float = BOOT_TIMEOUT_S) -> int:
         """The port of the next UART QEMU is waiting on (UART0, then UART1)."""
         deadline = time.monotonic() + timeout_s
+        process = self.qemu()
+        stderr = process.stderr
+        assert stderr is not None  # start() opens it as a pipe
         buffer = b""
         while time.monotonic() < deadline:
-            if self.process.poll() is not None:
-                raise BoardError(f"QEMU exited ({self.process.returncode}): {self.stderr_text()}")
-            ready, _, _ = select.select([self.process.stderr], [], [], 0.1)
+            if process.poll() is not None:
+                raise BoardError(f"QEMU exited ({process.returncode}): {self.stderr_text()}")
+            ready, _, _ = select.select([stderr], [], [], 0.1)
             if not ready:
                 continue
-            chunk = os.read(self.process.stderr.fileno(), 4096)
+            chunk = os.read(stderr.fileno(), 4096)
             buffer += chunk
             while b"\n" in buffer:
                 line, buffer = buffer.split(b"\n", 1)
@@ -158,9 +171,11 @@ class QemuBoard:
         raise BoardError(f"QEMU did not open its UART socket within {timeout_s:g} s: {self.stderr_text()}")
 
     def _read_console(self) -> None:
+        stdout = self.qemu().stdout
+        assert stdout is not None  # start() opens it as a pipe
         log = self.console_log.open("w") if self.console_log is not None else None
         try:
-            for raw in iter(self.process.stdout.readline, b""):
+            for raw in iter(stdout.readline, b""):
                 line = raw.decode(errors="replace").rstrip("\r\n")
                 with self._lock:
                     self.console.append(line)
@@ -229,16 +244,16 @@ class QemuProcess:
         if self.returncode is not None:
             return self.returncode
         lines = self.board.console_lines()
-        if any(line.startswith("PANIC") for line in lines) or self.board.process.poll() is not None:
+        if any(line.startswith("PANIC") for line in lines) or self.board.qemu().poll() is not None:
             self.returncode = 1
         elif any(line.startswith("memory: ") for line in lines):  # the report's last line
             self.returncode = 0
         return self.returncode
 
     def wait(self, timeout: float | None = None) -> int | None:
-        deadline = None if timeout is None else time.monotonic() + timeout
+        start = time.monotonic()
         while self.poll() is None:
-            if deadline is not None and time.monotonic() > deadline:
+            if timeout is not None and time.monotonic() > start + timeout:
                 raise subprocess.TimeoutExpired("qemu", timeout)
             time.sleep(0.02)
         return self.returncode
@@ -353,7 +368,7 @@ class CoreBench:
     steps: int
     ticks: int
     instructions_per_step: float | None  # with icount only
-    solution: object  # numpy float64[26], the last solution rins_sil_run gave on the board
+    solution: np.ndarray  # float64[26], the last solution rins_sil_run gave on the board
 
 
 def write_bench_block(path: Path, gyro_counts, accel_counts, encoder_rad, output_every: int = 100) -> None:
