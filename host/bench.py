@@ -97,11 +97,11 @@ def paper_scenario(duration_s: float = 86400.0, all_errors: bool = True):
     s = replace(s, duration_s=duration_s)
     if all_errors:
         # every error of the model on, on top of the paper's set
-        extra = dict(random_walk=(1e-6,) * 3, bias_instability=(0.003 * units.DEG / 3600,) * 3,
-                     misalignment_rad=((0.0, 5e-6, -5e-6), (5e-6, 0.0, 5e-6), (-5e-6, 5e-6, 0.0)), correlation_time_s=3600.0)
-        s = replace(s, gyro=replace(s.gyro, **extra),
+        misalignment_rad = ((0.0, 5e-6, -5e-6), (5e-6, 0.0, 5e-6), (-5e-6, 5e-6, 0.0))
+        s = replace(s, gyro=replace(s.gyro, random_walk=(1e-6,) * 3, bias_instability=(0.003 * units.DEG / 3600,) * 3,
+                                    misalignment_rad=misalignment_rad, correlation_time_s=3600.0),
                     accel=replace(s.accel, random_walk=(1e-6,) * 3, bias_instability=(1e-6,) * 3,
-                                  misalignment_rad=extra["misalignment_rad"], correlation_time_s=3600.0),
+                                  misalignment_rad=misalignment_rad, correlation_time_s=3600.0),
                     turntable=replace(s.turntable, encoder_noise_rad=units.ARCSEC))
     return s
 
@@ -205,7 +205,8 @@ def bench_align() -> None:
     s = with_self_alignment(paper_scenario(3600.0, all_errors=False), coarse_time_s=10.0, fine_time_s=3600.0,
                             fine_min_time_s=0.0, velocity_sigma_mps=1e-6)
     sim, gyro, accel, enc = whole_run(s, Simulation)
-    nav_times, ins_times = [], []
+    nav_times: list[float] = []
+    ins_times: list[float] = []
     for _ in range(3):
         for times, make in ((nav_times, lambda: core.Navigator(nav_config(s, sim.initial_encoder_rad))),
                             (ins_times, lambda: core.Ins(ins_config(s, sim.initial_encoder_rad)))):
@@ -292,7 +293,7 @@ def bench_sweep() -> None:
     CPU time beside the wall clock."""
     from .batch.cluster import open_client
     from .batch.execute import RunFailure, run_specs
-    from .batch.runs import RunSpec
+    from .batch.runs import RunOutcome, RunSpec
 
     base = paper_scenario(6 * 3600.0, all_errors=False)
     n_runs = 8
@@ -311,7 +312,7 @@ def bench_sweep() -> None:
             if failed:
                 emit("sweep_runs_per_s_1worker", "n/a", failed[0].error)
                 return
-            cpu = sum(o.cpu_s for o in outcomes.values())
+            cpu = sum(o.cpu_s for o in outcomes.values() if isinstance(o, RunOutcome))  # (all of them, by now)
             if workers not in best or wall < best[workers][0]:
                 best[workers] = (wall, cpu)
     for workers, name in ((1, "sweep_runs_per_s_1worker"), (2, "sweep_runs_per_s_2workers")):
@@ -396,7 +397,8 @@ def bench_hil_mcu() -> None:
 
 def bench_hil_proxy() -> None:
     sys.path.insert(0, str(REPO / "tests" / "python"))
-    from proxy_support import firmware_behind_proxy
+    # (a test-support module, found on the sys.path entry above at run time: not part of the package mypy checks)
+    from proxy_support import firmware_behind_proxy  # type: ignore[import-not-found]
 
     from .link.hil import HilOptions, run_hil
 
@@ -412,7 +414,8 @@ def bench_hil_proxy() -> None:
 
 def bench_hil_rss() -> None:
     sys.path.insert(0, str(REPO / "tests" / "python"))
-    from memory_support import growth_mb_per_h, hil_memory
+    # (a test-support module, found on the sys.path entry above at run time: not part of the package mypy checks)
+    from memory_support import growth_mb_per_h, hil_memory  # type: ignore[import-not-found]
 
     with tempfile.TemporaryDirectory() as tmp:
         v = hil_memory(3.0, Path(tmp) / "out")
