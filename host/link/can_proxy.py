@@ -144,6 +144,8 @@ class CannelloniBuffer:
     """cannelloni's UDP transmit buffer and timer (see the module docstring)."""
 
     def __init__(self, mode: ProxyMode):
+        if mode.buffer_timeout_us is None:
+            raise ValueError(f"proxy mode {mode.name!r}: batching needs buffer_timeout_us (cannelloni -t)")
         self.payload = mode.mtu - IPV4_UDP_OVERHEAD
         self.interval = mode.buffer_timeout_us / 1e6
         self.table = {k: v / 1e6 for k, v in mode.timeout_table.items()}
@@ -275,7 +277,7 @@ class WireWatch:
     before their encoder reading (the rins link's frames, ids from the DBC;
     seq is the first 32-bit field of both)."""
 
-    def __init__(self, end):
+    def __init__(self, end: UdpEnd | CanBusEnd) -> None:
         codec = dbc.codec()
         self.end = end
         self.id_imu, self.id_encoder = codec.frame_id("IMU_SAMPLE"), codec.frame_id("TT_ENCODER")
@@ -329,7 +331,7 @@ class UdpEnd:
         return self.sock.fileno()
 
     def receive(self) -> list[list[can.Message]]:
-        arrivals = []
+        arrivals: list[list[can.Message]] = []
         while True:
             try:
                 data, _ = self.sock.recvfrom(65535)
@@ -373,7 +375,7 @@ class CanBusEnd:
         return self.bus.fileno()
 
     def receive(self) -> list[list[can.Message]]:
-        frames = []
+        frames: list[can.Message] = []
         msg = self.bus.recv(0.0)
         while msg is not None and len(frames) < 256:
             frames.append(msg)
@@ -394,7 +396,7 @@ class CanProxy:
     """The proxy: host end (UDP) <-> device end (UDP or a python-can Bus), in
     a thread of its own (start(), stop()) or in the foreground (serve())."""
 
-    def __init__(self, mode: ProxyMode, host_end: UdpEnd, device_end):
+    def __init__(self, mode: ProxyMode, host_end: UdpEnd, device_end: UdpEnd | CanBusEnd):
         self.mode = mode
         self.host_end, self.device_end = host_end, device_end
         rng = random.Random(mode.seed)
@@ -416,6 +418,8 @@ class CanProxy:
 
     @property
     def device_port(self) -> int:
+        if not isinstance(self.device_end, UdpEnd):
+            raise ValueError("the proxy's device end is a CAN bus: it has no UDP port")
         return self.device_end.port
 
     def stats(self) -> dict:
@@ -485,6 +489,7 @@ def main(argv: list[str] | None = None) -> int:
         mode = replace(mode, race_frames=a.race_frames)
     host_end = UdpEnd(_address(a.listen), _address(a.host))
     kind, _, rest = a.device.partition(":")
+    device_end: UdpEnd | CanBusEnd
     if kind == "socketcan":
         device_end = CanBusEnd(can.Bus(interface="socketcan", channel=rest, fd=True, ignore_config=True))
     else:
