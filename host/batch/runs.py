@@ -55,7 +55,7 @@ ATTITUDE_KEYS = ("heading_error_max_arcmin", "heading_error_end_arcmin", "tilt_e
 def _jsonable(value: Any) -> Any:
     if isinstance(value, np.ndarray):
         return value.tolist()
-    if dataclasses.is_dataclass(value):
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return dataclasses.asdict(value)
     raise TypeError(f"cannot key a {type(value).__name__}")
 
@@ -63,7 +63,7 @@ def _jsonable(value: Any) -> Any:
 def scenario_inputs(scenario: sc.Scenario) -> dict:
     """The scenario's physics as plain data (floats exact: JSON writes the
     shortest text that reads back to the same double)."""
-    data = dataclasses.asdict(replace(scenario, **{f: "" for f in LABEL_FIELDS}))
+    data = dataclasses.asdict(scenario)
     for f in LABEL_FIELDS:
         data.pop(f)
     return data
