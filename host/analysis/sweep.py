@@ -285,7 +285,8 @@ def angle_sets(design: Design, base: sc.Scenario) -> list[dict[str, Angle]]:
         varied = [n for n in ANGLE_NAMES if n in design.angles and design.angles[n].levels]
         levels = [design.angles[n].levels for n in varied]
         return [{**fixed, **dict(zip(varied, combo))} for combo in itertools.product(*levels)]
-    varied = [n for n in ANGLE_NAMES if n in design.angles and design.angles[n].range_deg is not None]
+    ranges = {n: r for n in ANGLE_NAMES if n in design.angles and (r := design.angles[n].range_deg) is not None}
+    varied = list(ranges)
     if not varied:
         return [dict(fixed)] * design.points
     rng = np.random.default_rng(design.seed)
@@ -295,8 +296,8 @@ def angle_sets(design: Design, base: sc.Scenario) -> list[dict[str, Angle]]:
         unit = qmc.LatinHypercube(d=len(varied), rng=rng).random(design.points)
     else:
         unit = rng.random((design.points, len(varied)))
-    lo = np.array([design.angles[n].range_deg[0] for n in varied])
-    hi = np.array([design.angles[n].range_deg[1] for n in varied])
+    lo = np.array([ranges[n][0] for n in varied])
+    hi = np.array([ranges[n][1] for n in varied])
     values = lo + unit * (hi - lo)
     return [{**fixed, **{n: _drawn(float(v)) for n, v in zip(varied, row)}} for row in values]
 

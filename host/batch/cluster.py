@@ -27,10 +27,14 @@ import logging
 import os
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from .fingerprint import Fingerprint, FingerprintMismatch, local
+
+if TYPE_CHECKING:
+    from distributed import Client
 
 CONNECT_TIMEOUT_S = 10
 
@@ -106,7 +110,7 @@ def check_workers(client, expected: Fingerprint) -> int:
 
 @contextlib.contextmanager
 def open_client(scheduler: str | None = None, workers: int | None = None, upload_library: bool = False,
-                wait_for_workers_s: float = 60.0) -> Iterator[object]:
+                wait_for_workers_s: float = 60.0) -> Iterator[Client]:
     """A distributed.Client on a LocalCluster of `workers` processes (default:
     one per core), or on the scheduler at `scheduler` (tcp://HOST:PORT);
     the workers checked (check_workers) before it is handed out."""

@@ -8,8 +8,12 @@ import argparse
 import contextlib
 import re
 from collections.abc import Iterator
+from typing import TYPE_CHECKING
 
 from .common import EXIT_ENVIRONMENT, CliError, number
+
+if TYPE_CHECKING:
+    from distributed import Client
 
 _ADDRESS = re.compile(r"^(tcp|tls|ucx|inproc)://[^\s/:]+(:\d{1,5})?$|^[^\s/:]+:\d{1,5}$")
 
@@ -38,7 +42,7 @@ def check_cluster_options(args: argparse.Namespace) -> None:
 
 
 @contextlib.contextmanager
-def open_cluster(args: argparse.Namespace) -> Iterator[object]:
+def open_cluster(args: argparse.Namespace) -> Iterator[Client]:
     """batch.cluster.open_client for the options, failures as CliError (exit 3)."""
     from ..batch.cluster import ClusterError, FingerprintMismatch, open_client
 
