@@ -84,9 +84,10 @@ def _matrix_error_only(triad: TriadConfig, kind: str) -> np.ndarray:
     return _triad_error_terms(only)[0]
 
 
-def _sources(s: Scenario) -> list[tuple[str, str, object]]:
-    """The deterministic error sources present in a scenario: (name, kind, detail)."""
-    out: list[tuple[str, str, object]] = []
+def _sources(s: Scenario) -> list[tuple[str, str, int | None]]:
+    """The deterministic error sources present in a scenario: (name, kind,
+    sensor axis for the biases, else None)."""
+    out: list[tuple[str, str, int | None]] = []
     for i in range(3):
         if s.gyro.bias[i] != 0.0:
             out.append((f"gyro {i + 1} drift", "gyro_bias", i))
@@ -188,12 +189,14 @@ def propagate_error_model(scenario: Scenario, step_s: float = 1.0) -> ErrorModel
         f_s = np.einsum("nji,j->ni", c_s_n, f_n)
         w = np.tile(_GL5_W, nb)[:, None]
         inputs = np.zeros((nb * 5, N_STATE, n_src))
-        for j, (_, kind, detail) in enumerate(sources):
+        for j, (_, kind, axis) in enumerate(sources):
             if kind == "gyro_bias":
-                d_s = np.broadcast_to(gyro_minv[:, detail] * s.gyro.bias[detail], (nb * 5, 3))
+                assert axis is not None  # (_sources gives every bias its axis)
+                d_s = np.broadcast_to(gyro_minv[:, axis] * s.gyro.bias[axis], (nb * 5, 3))
                 inputs[:, PSI, j] = -np.einsum("nij,nj->ni", c_s_n, d_s)
             elif kind == "accel_bias":
-                d_s = np.broadcast_to(accel_minv[:, detail] * s.accel.bias[detail], (nb * 5, 3))
+                assert axis is not None
+                d_s = np.broadcast_to(accel_minv[:, axis] * s.accel.bias[axis], (nb * 5, 3))
                 inputs[:, DV, j] = np.einsum("nij,nj->ni", c_s_n, d_s)[:, :2]
             elif kind in ("gyro_sf", "gyro_mis"):
                 d_s = omega_is_s @ _matrix_error_only(s.gyro, kind).T
