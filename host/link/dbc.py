@@ -273,7 +273,7 @@ class FastCodec:
             missing = [n for n in layout.names if n not in values]
             extra = [n for n in values if n not in layout.names]
             raise ValueError(f"{layout.name}: missing signals {missing}, unknown signals {extra}")
-        raw = []
+        raw: list[int | float] = []  # ints; floats for float signals
         for n, enc, conv in zip(layout.names, layout.encoders, layout.choices):
             v = values[n]
             if isinstance(v, str):
