@@ -116,7 +116,7 @@ class HilResult:
     commands: list
     files: dict
     mavlink: dict = field(default_factory=dict)  # addresses, forwarding, signing counts
-    alignment: dict = field(default_factory=dict)  # self-aligned runs: outputs.alignment_from_telemetry
+    alignment: dict = field(default_factory=dict)  # self-aligned runs: alignment.alignment_from_telemetry
     can_log: str = "off"
     interrupted: bool = False
     samples_sent: int = 0
