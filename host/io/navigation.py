@@ -118,30 +118,58 @@ def summary_resolution(resolution: Mapping[str, float]) -> dict[str, float]:
             "tilt_error_max_arcmin": r["phi_e_arcmin"]}
 
 
+class RunningSummary:
+    """summarise()'s figures of an error table that comes in chunks: the
+    maxima, the last values and the row count, whatever the table's length
+    in constant memory (a 24 h HIL run's summary without its table)."""
+
+    MAXIMA = ("dPe_max_m", "dPn_max_m", "dPh_max_m", "dVe_max_mps", "dVn_max_mps", "dVh_max_mps",
+              "heading_error_max_arcmin", "tilt_error_max_arcmin")
+
+    def __init__(self) -> None:
+        self.rows = 0
+        self.maxima = dict.fromkeys(self.MAXIMA, 0.0)
+        self.last = {"duration_s": 0.0, "dPh_end_m": 0.0, "heading_error_end_arcmin": 0.0}
+
+    def add(self, errors: Mapping[str, np.ndarray]) -> RunningSummary:
+        """One chunk of rows (the error table's columns), in order."""
+        e = errors
+        n = len(e["time_s"])
+        if n == 0:
+            return self
+        dp_h = np.hypot(e["dPe_m"], e["dPn_m"])
+        chunk = {"dPe_max_m": _max_abs(e["dPe_m"]), "dPn_max_m": _max_abs(e["dPn_m"]), "dPh_max_m": _max_abs(dp_h),
+                 "dVe_max_mps": _max_abs(e["dVe_mps"]), "dVn_max_mps": _max_abs(e["dVn_mps"]),
+                 "dVh_max_mps": _max_abs(np.hypot(e["dVe_mps"], e["dVn_mps"])),
+                 "heading_error_max_arcmin": _max_abs(e["heading_error_arcmin"]),
+                 "tilt_error_max_arcmin": _max_abs(np.hypot(e["phi_e_arcmin"], e["phi_n_arcmin"]))}
+        # max(), not a comparison: a NaN (a bug upstream) shows in the figures instead of hiding
+        self.maxima = {k: float(np.max([self.maxima[k], chunk[k]])) for k in self.MAXIMA}
+        self.last = {"duration_s": float(e["time_s"][-1]), "dPh_end_m": float(dp_h[-1]),
+                     "heading_error_end_arcmin": float(e["heading_error_arcmin"][-1])}
+        self.rows += n
+        return self
+
+    def result(self, resolution: Mapping[str, float]) -> dict:
+        """The figures (SUMMARY_KEYS), each rounded to its resolution."""
+        m = self.maxima
+        raw = {"duration_s": self.last["duration_s"], "dPe_max_m": m["dPe_max_m"], "dPn_max_m": m["dPn_max_m"],
+               "dPh_max_m": m["dPh_max_m"], "dPh_max_nmi": m["dPh_max_m"] / NMI, "dPh_end_m": self.last["dPh_end_m"],
+               "dVe_max_mps": m["dVe_max_mps"], "dVn_max_mps": m["dVn_max_mps"], "dVh_max_mps": m["dVh_max_mps"],
+               "heading_error_max_arcmin": m["heading_error_max_arcmin"],
+               "heading_error_end_arcmin": self.last["heading_error_end_arcmin"],
+               "tilt_error_max_arcmin": m["tilt_error_max_arcmin"]}
+        res = summary_resolution(resolution)
+        out: dict = {"outputs": self.rows}
+        out.update({k: round(v, decimals(res[k])) for k, v in raw.items()})
+        return out
+
+
 def summarise(errors: Mapping[str, np.ndarray], resolution: Mapping[str, float]) -> dict:
     """The figures of a run's error table (max |.| over the run, the horizontal
     ones of the vector, the heading error's max and last value), each rounded
     to its resolution.  The same keys for every kind of run."""
-    e = errors
-    dp_h = np.hypot(e["dPe_m"], e["dPn_m"])
-    dv_h = np.hypot(e["dVe_mps"], e["dVn_mps"])
-    tilt = np.hypot(e["phi_e_arcmin"], e["phi_n_arcmin"])
-    n = len(e["time_s"])
-    raw = {
-        "duration_s": float(e["time_s"][-1]) if n else 0.0,
-        "dPe_max_m": _max_abs(e["dPe_m"]), "dPn_max_m": _max_abs(e["dPn_m"]),
-        "dPh_max_m": _max_abs(dp_h), "dPh_max_nmi": _max_abs(dp_h) / NMI,
-        "dPh_end_m": float(dp_h[-1]) if n else 0.0,
-        "dVe_max_mps": _max_abs(e["dVe_mps"]), "dVn_max_mps": _max_abs(e["dVn_mps"]), "dVh_max_mps": _max_abs(dv_h),
-        "heading_error_max_arcmin": _max_abs(e["heading_error_arcmin"]),
-        "heading_error_end_arcmin": float(e["heading_error_arcmin"][-1]) if n else 0.0,
-        "tilt_error_max_arcmin": _max_abs(tilt),
-    }
-    res = summary_resolution(resolution)
-
-    out: dict = {"outputs": n}
-    out.update({k: round(v, decimals(res[k])) for k, v in raw.items()})
-    return out
+    return RunningSummary().add(errors).result(resolution)
 
 
 def format_summary(summary: Mapping, resolution: Mapping[str, float]) -> str:

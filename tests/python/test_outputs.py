@@ -190,6 +190,81 @@ def test_the_summary_has_the_same_figures_for_every_run_rounded_to_the_resolutio
     assert "0.00 m/s" in navigation.format_summary(s, vocabulary.MAVLINK_RESOLUTION)
 
 
+def _random_errors(n: int, seed: int = 3) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    e = {c.name: rng.normal(0.0, 5.0, n) for c in vocabulary.ERROR_COLUMNS}
+    e["time_s"] = np.arange(1, n + 1, dtype=float)
+    return e
+
+
+def test_the_summary_of_a_table_in_chunks_is_the_summary_of_the_whole_table():
+    """The running figures (a 24 h run's summary without its table): the
+    maximum over a partition is the maximum of the whole, the last value
+    the last chunk's; for any cut into chunks, empty ones included."""
+    e = _random_errors(1000)
+    whole = navigation.summarise(e, vocabulary.SIL_RESOLUTION)
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        cuts = np.sort(rng.integers(0, 1000, 12))
+        running = navigation.RunningSummary()
+        for lo, hi in zip([0, *cuts], [*cuts, 1000]):
+            running.add({k: v[lo:hi] for k, v in e.items()})
+        assert running.result(vocabulary.SIL_RESOLUTION) == whole
+    dp_h = np.hypot(e["dPe_m"], e["dPn_m"])  # and the figures are what they say, computed here
+    assert whole["dPh_max_m"] == round(float(np.abs(dp_h).max()), 4) and whole["dPh_end_m"] == round(float(dp_h[-1]), 4)
+    assert whole["outputs"] == 1000 and whole["duration_s"] == 1000.0
+
+
+def test_a_recorder_keeps_no_table_in_memory_and_an_interrupted_one_summarises_the_rows_it_kept(tmp_path):
+    """With a folder the error table streams to disk (errors() refuses);
+    cut after an interruption inside a chunk, run.json's summary is that of
+    the rows on disk (read back here), the tables marked incomplete."""
+    rng = np.random.default_rng(9)
+    n = 50
+
+    def states(t: np.ndarray) -> NavStates:
+        k = len(t)
+        return NavStates(np.radians(30 + rng.normal(0, 1e-5, k)), np.radians(110 + rng.normal(0, 1e-5, k)),
+                         rng.normal(0, 1, k), rng.normal(0, 0.1, (k, 3)), rng.normal(0, 1e-3, k),
+                         rng.normal(0, 1e-3, k), rng.uniform(-3, 3, k))
+
+    rec = runs.RunRecorder(tmp_path / "run", "hil", "cut", vocabulary.MAVLINK_RESOLUTION)
+    for chunk in range(5):
+        t = np.arange(chunk * n + 1, (chunk + 1) * n + 1) / 10.0
+        rec.add(t, states(t), states(t))
+    with pytest.raises(RuntimeError, match="on disk"):
+        rec.errors()
+    # Ctrl-C while the sixth chunk's errors are written: 17 of its rows are out, the other tables have all 50
+    writer, append = rec.writers["errors"], rec.writers["errors"].append
+
+    def interrupted(chunk):
+        append({k: v[:17] for k, v in chunk.items()})
+        raise KeyboardInterrupt
+
+    writer.append = interrupted
+    t = np.arange(5 * n + 1, 6 * n + 1) / 10.0
+    with pytest.raises(KeyboardInterrupt):
+        rec.add(t, states(t), states(t))
+    info = rec.finish(complete=False)
+    kept = pd_read(tmp_path / "run" / "errors.csv")
+    assert len(kept) == 5 * n + 17 and info["complete"] is False
+    on_disk = navigation.summarise({k: kept[k].to_numpy() for k in kept.columns}, vocabulary.MAVLINK_RESOLUTION)
+    step = navigation.summary_resolution(vocabulary.MAVLINK_RESOLUTION)  # the file's values are rounded to it
+    assert info["summary"]["outputs"] == on_disk["outputs"] == 5 * n + 17
+    for key, value in on_disk.items():
+        if key != "outputs":
+            assert info["summary"][key] == pytest.approx(value, abs=1.01 * step[key]), key
+    for name in ("navigation", "truth", "errors"):
+        assert json.loads((tmp_path / "run" / f"{name}.json").read_text())["rows"] == 5 * n + 17
+        assert json.loads((tmp_path / "run" / f"{name}.json").read_text())["complete"] is False
+
+
+def pd_read(path: Path):
+    import pandas as pd
+
+    return pd.read_csv(path)
+
+
 # ------------------------------------------------------- run folders, CLI
 
 
