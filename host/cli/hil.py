@@ -1,12 +1,11 @@
 """`rins hil SCENARIO`: the firmware as a virtual target on CAN, lock-step
-with the simulator (docs/hil.md)."""
+with the simulator (docs/hil.md); its run folder as `rins sil`'s
+(docs/outputs.md), with the MAVLink tlog and the candump log beside."""
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 from .common import (
@@ -14,15 +13,16 @@ from .common import (
     EXIT_ENVIRONMENT,
     EXIT_INTERRUPTED,
     EXIT_OK,
+    TABLE_FORMATS,
     CliError,
     add_command,
+    add_format_option,
     load_scenario,
     number,
     prepare_outputs,
     progress_bar,
 )
 
-KEEP_TELEMETRY_LIMIT_S = 3600.0
 DEFAULT_GCS = "udp:127.0.0.1:14550"  # where MAVProxy (udpin) and QGroundControl (UDP autoconnect) listen
 
 
@@ -60,12 +60,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                         "passphrase; docs/hil.md)")
     p.add_argument("--inject", action="append", default=[], metavar="FAULT",
                    help="inject a fault: " + "; ".join(f"{k} ({v})" for k, v in INJECTION_KINDS.items()))
-    p.add_argument("--out", type=Path, default=Path("out/hil"), help="CAN log, telemetry and truth CSV (default out/hil)")
+    p.add_argument("--out", type=Path, default=Path("out/hil"),
+                   help="run folder (default out/hil): navigation, truth and error tables and run.json as rins sil "
+                        "writes them, telemetry.tlog, the candump log, rins-fw.conf")
+    add_format_option(p)
     p.add_argument("--can-log", choices=("auto", "plain", "gz", "off"), default="auto",
                    help="the candump log: can.log (plain), can.log.gz (gz), none (off); auto (default): plain for "
                         "runs up to an hour, none beyond")
     p.add_argument("--no-can-log", action="store_true", help="do not write the candump log (--can-log off)")
-    p.add_argument("--json", type=Path, help="write the summary as JSON")
+    p.add_argument("--json", type=Path, help="write the run's record (run.json) here too")
     p.add_argument("--no-progress", action="store_true")
 
 
@@ -124,6 +127,7 @@ def _options(args: argparse.Namespace, samples: int):
         raise CliError("--target mcu and --attach: the board is started by the run", "use one of them")
     return HilOptions(can=args.can, window=args.window, speed=args.speed, mavlink=args.mavlink, gcs=gcs,
                       mavlink_key=args.mavlink_key, injections=injections, out=args.out,
+                      formats=TABLE_FORMATS[args.table_format], metadata={"scenario": str(args.scenario)},
                       can_log="off" if args.no_can_log else args.can_log, on_start=_print_addresses,
                       target=args.target, device=device,
                       hello_timeout_s=args.hello_timeout or (60.0 if device is not None else 10.0))
@@ -148,11 +152,7 @@ def run(args: argparse.Namespace) -> int:
     s = load_scenario(args.scenario, args.duration)
     if args.write_config is not None:
         return _write_config(s, args.write_config)
-    opts = _options(args, s.n_steps)
-    # Up to an hour the MAVLink messages are kept for the full navigation summary
-    # (host/io, as `rins sil` gives it); longer runs stream them to disk only (flat memory)
-    # and summarise the maxima (KEEP_TELEMETRY_LIMIT_S, like --can-log auto).
-    opts = replace(opts, keep_telemetry=s.duration_s <= KEEP_TELEMETRY_LIMIT_S)
+    opts = _options(args, s.n_steps)  # the telemetry streamed to disk, never kept (flat memory)
     try:
         hil_run = HilRun(s, opts)
     except FileNotFoundError as exc:
@@ -168,23 +168,23 @@ def run(args: argparse.Namespace) -> int:
         try:
             result = hil_run.run(progress=bar.update)
         except HilError as exc:
-            raise CliError(str(exc), "see docs/hil.md", EXIT_ENVIRONMENT) from None
+            kept = "; ".join(getattr(exc, "__notes__", []))  # a failed run's rows kept, marked incomplete
+            raise CliError(str(exc), f"{kept}; see docs/hil.md" if kept else "see docs/hil.md",
+                           EXIT_ENVIRONMENT) from None
         except PortInUse as exc:
             raise CliError(f"--mavlink {exc.address}: port {exc.port} is in use",
                            "choose a free one with --mavlink udpin:127.0.0.1:PORT, or leave --mavlink out for an "
                            "ephemeral port", EXIT_ENVIRONMENT) from None
         except HilInterrupted as exc:
             result, interrupted = exc.result, True
-    navigation = _navigation_summary(s, result)
-    _print_summary(result, navigation)
-    summary = result.summary()
-    summary["navigation"] = navigation  # the figures every run gives (host/io/navigation.py), when kept
-    summary["firmware"] = {**summary["firmware"], "faults_seen": _faults(result)}
-    summary_file = args.json if args.json else args.out / "summary.json"
-    summary_file.write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    _print_summary(result)
+    print(f"run folder: {args.out} (navigation, truth, errors as {args.table_format}; run.json; telemetry.tlog)")
+    if args.json:
+        args.json.write_text((args.out / "run.json").read_text())
     if interrupted:
+        kept = f"the first {result.navigation['duration_s']:g} s" if result.navigation else "no output row"
         print(f"rins hil: interrupted at sample {result.samples_sent} of {result.samples}: {result.transport} stopped, "
-              f"partial outputs and summary in {args.out}" + (f" and {args.json}" if args.json else ""),
+              f"{kept} kept in {args.out}" + (f" and {args.json}" if args.json else "") + ", marked incomplete",
               file=sys.stderr)
         return EXIT_INTERRUPTED
     if result.lost != 0:
@@ -203,30 +203,13 @@ def _write_config(s, path: Path) -> int:
     return EXIT_OK
 
 
-def _navigation_summary(s, result) -> dict | None:
-    """The firmware's MAVLink telemetry (NED, converted to ENU) against the
-    truth: the same figures as `rins sil`, at MAVLink's resolution."""
-    from ..io.mavlink import telemetry_states
-    from ..io.navigation import NavStates, error_table, summarise
-    from ..io.vocabulary import MAVLINK_RESOLUTION
-    from ..sim.trajectory import make_trajectory
-
-    stream = getattr(result, "stream", None)
-    telemetry = telemetry_states(stream) if stream is not None and stream.messages else None
-    if telemetry is None:  # streamed to disk (a long run): the recorder's maxima only (result.nav_errors)
-        return None
-    t, estimate = telemetry
-    truth = NavStates.from_truth(make_trajectory(s.initial, s.trajectory, s.duration_s + 1.0).state(t))
-    return summarise(error_table(t, estimate, truth), MAVLINK_RESOLUTION)
-
-
 def _faults(result) -> str:
     from ..io.faults import describe_faults
 
     return describe_faults(int(result.firmware.get("faults_seen", 0)))
 
 
-def _print_summary(result, navigation: dict | None) -> None:
+def _print_summary(result) -> None:
     from ..io.navigation import format_summary
     from ..io.vocabulary import MAVLINK_RESOLUTION
 
@@ -245,12 +228,13 @@ def _print_summary(result, navigation: dict | None) -> None:
     log = result.files.get("can_log")
     print(f"  candump log: {log}" if log else
           "  candump log: none (--can-log auto writes it for runs up to an hour; --can-log gz for can.log.gz)")
-    if navigation:
-        print(f"  navigation vs truth (MAVLink, ENU): {format_summary(navigation, MAVLINK_RESOLUTION)}")
-    elif result.nav_errors:
-        e = result.nav_errors
-        print(f"  navigation vs truth: max |dPe| {e['dPe_max_m']:.2f} m, max |dPn| {e['dPn_max_m']:.2f} m, "
-              f"max |dVe| {e['dVe_max_mps']:.2f} m/s, max |dVn| {e['dVn_max_mps']:.2f} m/s")
+    if result.navigation:
+        print(f"  navigation vs truth (MAVLink, ENU): {format_summary(result.navigation, MAVLINK_RESOLUTION)}")
+    else:
+        print("  navigation vs truth: no GLOBAL_POSITION_INT with its ATTITUDE came")
+    if result.telemetry_positions_without_attitude:
+        print(f"  {result.telemetry_positions_without_attitude} GLOBAL_POSITION_INT without the ATTITUDE of their "
+              "instant: not in the tables")
     mav = result.mavlink
     if mav:
         print(f"  {_addresses_line(mav['addresses'])}")

@@ -1,7 +1,7 @@
 """The memory of a HIL run as a user starts it (`rins hil SCENARIO --duration
 H h --speed 0 --out DIR`), measured from outside: the resident set of the
 whole process tree (the CLI, its telemetry recorder, the firmware) sampled
-as the run goes, against the simulated time telemetry.csv has reached, and
+as the run goes, against the simulated time its navigation table has reached, and
 each process's own peak (VmHWM).  Used by the 6 h test and `make bench`."""
 
 from __future__ import annotations
@@ -37,8 +37,10 @@ def _status_mb(pid: int) -> dict[str, float]:
             if k in ("VmRSS", "VmHWM")}
 
 
-def _telemetry_time_s(path: Path) -> float | None:
-    """time_s of telemetry.csv's last complete row (the run's simulated time)."""
+def _telemetry_time_s(out: Path) -> float | None:
+    """time_s of the navigation table's last complete row (the run's
+    simulated time): navigation.csv.partial while the run goes."""
+    path = out / "navigation.csv.partial"
     try:
         with open(path, "rb") as f:
             f.seek(0, 2)
@@ -67,7 +69,7 @@ def hil_memory(hours: float, out: Path, scenario: Path | None = None, poll_s: fl
                 st = _status_mb(pid)
                 total += st.get("VmRSS", 0.0)
                 peaks[pid] = max(peaks.get(pid, 0.0), st.get("VmHWM", 0.0))
-            t = _telemetry_time_s(out / "telemetry.csv")
+            t = _telemetry_time_s(out)
             if t is not None:
                 samples.append((t / 3600.0, total))
             time.sleep(poll_s)

@@ -3,17 +3,14 @@ with the simulator; bit-exact against SIL; every injected fault detected."""
 
 from __future__ import annotations
 
-import json
 import math
 import signal
 import socket
 import subprocess
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
-import can
 import numpy as np
 import pytest
 from fw_parameters import PARAMETERS
@@ -22,7 +19,6 @@ from pymavlink.dialects.v20 import common as mavlink2
 from rins import core
 from rins.analysis.alignment import summarise_alignment
 from rins.calib import calfile
-from rins.link import dbc
 from rins.link.hil import HilOptions, parse_injection, run_hil
 from rins.link.mavlink_monitor import MavlinkMonitor
 from rins.sil import ins_config, nav_config, run_sil
@@ -131,7 +127,7 @@ def test_each_injected_fault_is_detected_counted_flagged_announced_and_survived(
     assert fw["exit_code"] == 0 and fw["steps"] == s.n_steps  # survived, time base intact
     sys_status = r.stream.of_type("SYS_STATUS")
     assert any(m.onboard_control_sensors_health != m.onboard_control_sensors_present for m in sys_status)
-    assert r.nav_errors["dPn_max_m"] < 50.0
+    assert r.navigation["dPn_max_m"] < 50.0
     # nothing else went wrong
     others = {"imu_missing", "imu_duplicate", "imu_out_of_order", "imu_timeouts", "encoder_stale", "encoder_jump",
               "unknown_frames", "malformed_frames"} - {counter}
@@ -156,31 +152,6 @@ def test_a_reordered_sample_is_absorbed_not_a_fault():
     key = lambda m: (m.time_boot_ms, m.lat, m.lon, m.vx, m.vy)  # noqa: E731
     assert [key(m) for m in r.stream.of_type("GLOBAL_POSITION_INT")] == \
         [key(m) for m in clean.stream.of_type("GLOBAL_POSITION_INT")]
-
-
-def test_cli_writes_candump_log_telemetry_truth_and_json(tmp_path):
-    scenario = tmp_path / "short.toml"
-    scenario.write_text(f'base = "{REPO / "scenarios" / "paper" / "orthogonal.toml"}"\nduration = "20 s"\n')
-    out = tmp_path / "hil"
-    proc = subprocess.run([sys.executable, "-m", "rins", "hil", str(scenario), "--out", str(out), "--json",
-                           str(out / "summary.json"), "--no-progress", "--mavlink", "udpin:127.0.0.1:0"],
-                          capture_output=True, text=True, cwd=REPO, timeout=120)
-    assert proc.returncode == 0, proc.stderr + proc.stdout
-    assert "lost 0" in proc.stdout
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["lost"] == 0 and summary["samples"] == 2000
-    frames = list(can.LogReader(str(out / "can.log")))
-    sent = [f for f in frames if not f.is_rx]
-    received = [f for f in frames if f.is_rx]
-    assert len(sent) == summary["host"]["frames_sent"]
-    assert len(received) == summary["host"]["frames_received"]
-    imu = [f for f in sent if f.arbitration_id == 0x100]
-    assert len(imu) == 2000 and all(f.is_fd and len(f.data) == 32 for f in imu)
-    assert dbc.codec().decode(0x100, imu[0].data)["seq"] == 1
-    telemetry = (out / "telemetry.csv").read_text().splitlines()
-    assert telemetry[0].startswith("time_s,lat_deg") and len(telemetry) > 100
-    truth = (out / "truth.csv").read_text().splitlines()
-    assert len(truth) == 22
 
 
 def _start_firmware(tmp_path):

@@ -1,5 +1,6 @@
 """HIL runs as a user drives them (issue 8): `rins hil --attach` to a
-firmware started by hand, Ctrl-C, and a long run's memory."""
+firmware started by hand, Ctrl-C, and a long run's memory (its run folder:
+test_hil_outputs.py)."""
 
 from __future__ import annotations
 
@@ -51,11 +52,11 @@ def test_attach_drives_a_firmware_started_by_hand(tmp_path):
     finally:
         firmware.send_signal(signal.SIGTERM)
         _, err = firmware.communicate(timeout=10)
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["lost"] == 0 and summary["samples"] == 12000
-    assert summary["firmware"]["steps"] == 12000 and summary["firmware"]["imu_received"] == 12000
-    assert "attached device on udp:127.0.0.1" in summary["transport"]
-    assert summary["telemetry_messages"] > 0 and summary["nav_errors"]["dPn_max_m"] < 50
+    run = json.loads((out / "run.json").read_text())
+    assert run["lost"] == 0 and run["samples"] == 12000 and run["complete"] is True
+    assert run["firmware"]["steps"] == 12000 and run["firmware"]["imu_received"] == 12000
+    assert "attached device on udp:127.0.0.1" in run["transport"]
+    assert run["telemetry_messages"] > 0 and 0 < run["summary"]["dPn_max_m"] < 50
     assert "12000 steps" in err  # the firmware's own account at its stop
     # the configuration the attached device should run is kept with the outputs
     assert (out / "rins-fw.conf").read_text() == conf.read_text()
@@ -79,7 +80,7 @@ def test_ctrl_c_stops_the_firmware_and_keeps_what_the_run_has(tmp_path):
                              "--mavlink", "udpin:127.0.0.1:0"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
     deadline = time.monotonic() + 60
-    telemetry = out / "telemetry.csv"
+    telemetry = out / "navigation.csv.partial"  # the table being written
     while time.monotonic() < deadline and (not telemetry.exists() or telemetry.stat().st_size < 2000):
         time.sleep(0.2)
     time.sleep(1.0)
@@ -90,19 +91,26 @@ def test_ctrl_c_stops_the_firmware_and_keeps_what_the_run_has(tmp_path):
     # the start line with the MAVLink addresses, then one line for the interruption
     lines = [line for line in stderr.splitlines() if line.strip() and not line.startswith("rins hil: MAVLink:")]
     assert len(lines) == 1 and "interrupted at sample" in lines[0] and "stopped" in lines[0], stderr
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["interrupted"] is True
-    sent = summary["samples_sent"]
-    assert 0 < sent < summary["samples"]
-    pid = summary["firmware"]["pid"]
+    assert "marked incomplete" in lines[0]
+    run = json.loads((out / "run.json").read_text())
+    assert run["interrupted"] is True and run["complete"] is False
+    sent = run["samples_sent"]
+    assert 0 < sent < run["samples"]
+    pid = run["firmware"]["pid"]
     assert not Path(f"/proc/{pid}").exists() or "rins-fw" not in Path(f"/proc/{pid}/cmdline").read_text()
-    assert summary["firmware"]["exit_code"] == 0  # stopped cleanly (SIGTERM: last status, flushed)
-    # partial outputs, consistent with what was sent
-    rows = telemetry.read_text().splitlines()
+    assert run["firmware"]["exit_code"] == 0  # stopped cleanly (SIGTERM: last status, flushed)
+    # partial outputs, consistent with what was sent, whole rows, marked incomplete
+    assert not list(out.glob("*.partial"))
+    rows = (out / "navigation.csv").read_text().splitlines()
     assert rows[0].startswith("time_s,") and len(rows) > 10
-    assert float(rows[-1].split(",")[0]) <= sent * 0.01 + 1e-9
-    truth = (out / "truth.csv").read_text().splitlines()
-    assert 1 < len(truth) <= int(sent * 0.01) + 2
+    last_s = float(rows[-1].split(",")[0])
+    assert last_s <= sent * 0.01 + 1e-9
+    assert run["summary"]["duration_s"] == last_s and run["summary"]["outputs"] == len(rows) - 1
+    assert f"the first {last_s:g} s kept in {out}" in lines[0]
+    for table in ("navigation", "truth", "errors"):
+        sidecar = json.loads((out / f"{table}.json").read_text())
+        assert sidecar["complete"] is False and sidecar["rows"] == len(rows) - 1
+        assert len((out / f"{table}.csv").read_text().splitlines()) == len(rows)
     assert len(list(can.LogReader(str(out / "can.log.gz")))) > 1000  # the candump log, compressed, readable
     assert (out / "rins-fw.conf").exists()
     assert "samples over" in stdout  # the summary printed
@@ -120,41 +128,14 @@ def test_a_six_hour_run_keeps_its_memory_flat(tmp_path):
     growth, at_1h = growth_mb_per_h(v["samples"])
     print(f"6 h HIL: tree RSS peak {v['peak_mb']:.0f} MB (largest process {v['largest_process_peak_mb']:.0f} MB); "
           f"{at_1h:.0f} MB at 1 h, {growth:+.2f} MB/h after; {len(v['samples'])} samples")
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["lost"] == 0 and summary["firmware"]["steps"] == 6 * 360000
-    assert summary["can_log"] == "off" and not list(out.glob("can.log*"))  # auto: none past an hour
+    run = json.loads((out / "run.json").read_text())
+    assert run["lost"] == 0 and run["firmware"]["steps"] == 6 * 360000 and run["complete"] is True
+    assert run["can_log"] == "off" and not list(out.glob("can.log*"))  # auto: none past an hour
     assert "candump log: none" in v["stdout"]  # and the summary says so
     assert v["peak_mb"] < 300
     assert v["samples"][-1][0] > 5.5  # sampled to the end
     assert at_1h + growth * 23 < 300  # a 24 h run: bounded too
-    assert summary["telemetry_messages"] > 6 * 3600 * 40  # the telemetry came through (10 Hz x 4 messages and more)
-    lines = sum(1 for _ in open(out / "telemetry.csv"))
-    assert lines == 6 * 3600 * 10 + 1  # every GLOBAL_POSITION_INT written, streamed
-
-
-def test_positions_without_their_attitude_are_written_as_they_come(tmp_path):
-    """A stream with no ATTITUDE (a device that does not send it): the rows
-    may not wait for it without bound (memory on a long run); each is
-    written, attitude NaN, before the run ends."""
-    from pymavlink.dialects.v20 import common as mavlink2
-
-    from rins.link.hil.outputs import TelemetryRecorder
-    from rins.sim import scenario as sc
-
-    s = sc.load(REPO / "scenarios" / "paper" / "scheme3.toml")
-    recorder = TelemetryRecorder(s, tmp_path)
-    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
-    n = 20000
-    for k in range(n):
-        msg = mavlink2.MAVLink_global_position_int_message(100 * (k + 1), 0, 0, 0, 0, 0, 0, 0, 0)
-        recorder.feed([(0.0, msg.pack(mav), ("127.0.0.1", 0))])
-        if k == n - 1:
-            recorder.telemetry_csv.flush()
-            written_before_close = sum(1 for _ in open(tmp_path / "telemetry.csv")) - 1
-    assert len(recorder._pending_positions) < 4096
-    assert written_before_close > n - 4096
-    recorder.close()
-    rows = (tmp_path / "telemetry.csv").read_text().splitlines()[1:]
-    assert len(rows) == n and rows[-1].endswith("nan,nan,nan")
-    times = [float(r.split(",")[0]) for r in rows]
-    assert times == sorted(times) and times[0] == 0.1
+    assert run["telemetry_messages"] > 6 * 3600 * 40  # the telemetry came through (10 Hz x 4 messages and more)
+    for table in ("navigation", "truth", "errors"):  # every GLOBAL_POSITION_INT written, streamed
+        assert sum(1 for _ in open(out / f"{table}.csv")) == 6 * 3600 * 10 + 1
+    assert run["summary"]["outputs"] == 6 * 3600 * 10 and run["summary"]["duration_s"] == 6 * 3600.0

@@ -136,7 +136,7 @@ def test_injected_faults_are_detected_on_the_mcu_as_on_linux(fault):
         return [t for t in texts if not t.startswith(("rins-fw", "stopped: "))]
 
     assert app_texts(board.statustext) == app_texts(linux.statustext)
-    assert board.nav_errors == linux.nav_errors  # the same solution, so the same errors against the truth
+    assert board.navigation == linux.navigation  # the same solution, so the same errors against the truth
     # a sensor present but not healthy (the geofence bit is healthy without being present: none, none breached)
     health = [(m.onboard_control_sensors_present & ~m.onboard_control_sensors_health) != 0
               for m in board.stream.of_type("SYS_STATUS")]

@@ -14,7 +14,7 @@ MAVLink); docs/hil.md lists them.
     schedule    CommandSchedule: the firmware's turntable commands at fixed steps
     bus         open_bus, Sender: the transport, the python-can Bus, batching
     device      FirmwareProcess, AttachedDevice, parse_attach_spec: the device under test
-    outputs     TelemetryRecorder, nav_errors_from_telemetry: outputs streamed to disk
+    outputs     TelemetryRecorder, RecorderProcess: the run folder (host/io) streamed to disk
     alignment   alignment_from_telemetry (+ its format): a self-aligned run's result from the telemetry
     run         HilOptions, HilRun (one method per phase), run_hil, HilResult
     errors      HilError, BusUnavailable, HilInterrupted
@@ -35,7 +35,7 @@ _EXPORTS = {
     "schedule": ("CommandSchedule",),
     "bus": ("open_bus", "Sender", "parse_can_spec", "check_can_transport"),
     "device": ("FirmwareProcess", "AttachedDevice", "parse_attach_spec"),
-    "outputs": ("TelemetryRecorder", "nav_errors_from_telemetry"),
+    "outputs": ("TelemetryRecorder", "RecorderProcess"),
     "alignment": ("alignment_from_telemetry", "format_alignment_from_telemetry"),
     "run": ("FIRMWARE", "HilOptions", "HilResult", "HilRun", "run_hil", "default_window", "can_log_mode"),
     "errors": ("HilError", "BusUnavailable", "HilInterrupted"),
@@ -59,6 +59,6 @@ if TYPE_CHECKING:
     from .errors import BusUnavailable, HilError, HilInterrupted  # noqa: F401
     from .frames import ENCODER_DTYPE, ID, IMU_DTYPE, block_frames, numpy_dtype  # noqa: F401
     from .injections import INJECTION_KINDS, Injection, InjectionPlan, check_injections, parse_injection  # noqa: F401
-    from .outputs import TelemetryRecorder, nav_errors_from_telemetry  # noqa: F401
+    from .outputs import RecorderProcess, TelemetryRecorder  # noqa: F401
     from .run import FIRMWARE, HilOptions, HilResult, HilRun, can_log_mode, default_window, run_hil  # noqa: F401
     from .schedule import CommandSchedule  # noqa: F401

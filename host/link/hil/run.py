@@ -16,10 +16,13 @@ acknowledgement (HOST_CONTROL 3, counted in host.ack_requests): a lost ack
 costs a retry, not the run.
 
 The device (device.py) is build/rins-fw started here, or one attached
-(`rins hil --attach`); outputs stream to disk as the run goes (outputs.py),
+(`rins hil --attach`); outputs stream to disk as the run goes (outputs.py:
+the run folder of host/io, navigation.*, truth.*, errors.* and run.json),
 so memory stays flat on a 24 h run.  Ctrl-C stops the run cleanly: the
-firmware stopped, what the run has written and counted kept
-(HilInterrupted carries the partial result).
+firmware stopped, what the run has written and counted kept, marked
+incomplete (HilInterrupted carries the partial result); so does a run that
+fails after it has written rows (run.json says why, the exception's note
+where).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from pathlib import Path
 
 import can
 
+from ...io.faults import describe_faults
 from ...sim import scenario as sc
 from ...sim.simulation import Simulation
 from ...sim.turntable import Command
@@ -66,7 +70,9 @@ class HilOptions:
     mavlink_key: Path | None = None  # MAVLink 2 signing key file for both sides (host/link/signing.py)
     on_start: object = None  # callable(addresses: dict) once the firmware has announced itself
     injections: list[Injection] = field(default_factory=list)
-    out: Path | None = None
+    out: Path | None = None  # the run folder (docs/outputs.md); None: the summary only
+    formats: tuple[str, ...] = ("csv",)  # of the tables: csv and/or parquet
+    metadata: dict = field(default_factory=dict)  # more for run.json and the sidecars (the CLI: the scenario file)
     can_log: str | bool = "auto"  # auto (plain up to an hour, off beyond), plain (can.log), gz (can.log.gz), off
     imu_timeout_s: float = 1.0  # the firmware's: a loaded machine stalls a process for tenths of a second
     firmware: Path = FIRMWARE
@@ -112,7 +118,6 @@ class HilResult:
     telemetry_messages: int
     telemetry_lost: int
     statustext: list[str]
-    nav_errors: dict
     commands: list
     files: dict
     mavlink: dict = field(default_factory=dict)  # addresses, forwarding, signing counts
@@ -120,11 +125,25 @@ class HilResult:
     can_log: str = "off"
     interrupted: bool = False
     samples_sent: int = 0
+    telemetry_positions_without_attitude: int = 0  # GLOBAL_POSITION_INT no ATTITUDE came for (not in the tables)
+    navigation: dict | None = None  # the summary (host/io/navigation.SUMMARY_KEYS) at MAVLink's resolution
+    tables: dict = field(default_factory=dict)  # the run folder's tables: {table: {format: file name}}
+    complete: bool = True  # the tables hold the whole run
 
     def summary(self) -> dict:
         summary = self.__dict__.copy()
         summary.pop("stream", None)
         return summary
+
+    def record(self) -> dict:
+        """What run.json holds of the run besides the run folder's own keys
+        (kind, name, complete, summary, tables): the link's and the
+        firmware's counters, the faults seen as hex with their names."""
+        record = self.summary()
+        for key in ("scenario", "navigation", "tables", "complete"):  # the scenario's name is run.json's name
+            record.pop(key)
+        record["firmware"] = {**record["firmware"], "faults_seen": describe_faults(int(self.firmware.get("faults_seen", 0)))}
+        return record
 
 
 class HilRun:
@@ -175,7 +194,7 @@ class HilRun:
         self.bus: can.BusABC | None = None
         self.logger: can.Listener | None = None
         self.sender: Sender | None = None
-        self.recorder: TelemetryRecorder | None = None
+        self.recorder: TelemetryRecorder | RecorderProcess | None = None
         self.progress = o.progress
         self.key = read_key_file(o.mavlink_key) if o.mavlink_key is not None else None
         self.tlog: TlogWriter | None = None
@@ -206,8 +225,9 @@ class HilRun:
             self.end_run()
         except KeyboardInterrupt:
             self.interrupted = True
-        except BaseException:
-            self._close(failed=True)
+        except BaseException as exc:
+            self._close()
+            self._keep_outputs_of_failed_run(exc)
             raise
         result = self.collect_results()
         if self.interrupted:
@@ -225,8 +245,12 @@ class HilRun:
             o.out.mkdir(parents=True, exist_ok=True)
             self.tlog = TlogWriter(o.out / "telemetry.tlog")  # both directions, streamed (MAVProxy's format)
             sinks.append(self.tlog)
-        self.recorder = (TelemetryRecorder(self.s, o.out, keep_messages=True, sinks=sinks, key=self.key)
-                         if o.keep_telemetry else RecorderProcess(self.s, o.out, sinks=sinks, key=self.key))
+        if o.keep_telemetry:
+            self.recorder = TelemetryRecorder(self.s, o.out, keep_messages=True, sinks=sinks, key=self.key,
+                                              formats=o.formats, metadata=o.metadata)
+        else:
+            self.recorder = RecorderProcess(self.s, o.out, sinks=sinks, key=self.key, formats=o.formats,
+                                            metadata=o.metadata)
         config_text = firmware_config_text(self.s, self.sim.initial_encoder_rad, o.imu_timeout_s, o.window)
         if o.out is not None and not isinstance(self.device, FirmwareProcess):
             (o.out / "rins-fw.conf").write_text(config_text)  # what the attached device should be running
@@ -317,11 +341,41 @@ class HilRun:
         self.pump(0.2)
 
     def collect_results(self) -> HilResult:
-        s = self.s
+        """The device closed, the telemetry written, the result gathered and
+        run.json written (complete = false for an interrupted run)."""
         if self.wall_s == 0.0:
             self.wall_s = time.monotonic() - self.t0
-        self._close(failed=False)
-        stream = self.recorder.close(truth_until_s=self.samples_sent * s.step_s if self.interrupted else s.duration_s)
+        self._close()
+        stream = self.recorder.close()
+        result = self._result(stream)
+        run = self.recorder.finish(result.record(), complete=not self.interrupted)
+        result.navigation, result.tables, result.complete = run["summary"], run["tables"], run["complete"]
+        result.stream = stream  # the parsed MAVLink messages, with keep_telemetry
+        return result
+
+    def _keep_outputs_of_failed_run(self, exc: BaseException) -> None:
+        """A run that failed keeps what it wrote (a 24 h run's first hours),
+        marked incomplete, with the error and the counters so far in run.json
+        (and a note on the exception saying where); one that wrote nothing
+        leaves no table."""
+        if self.recorder is None:
+            return
+        try:
+            stream = self.recorder.close()
+            if not self.recorder.rows or self.o.out is None:
+                self.recorder.abort()
+                return
+            record = {"error": f"{type(exc).__name__}: {exc}", **self._result(stream).record()}
+            run = self.recorder.finish(record, complete=False)
+        except Exception as during:  # the run's own failure is the one to tell
+            exc.add_note(f"its outputs could not be kept: {during}")
+            return
+        summary = run.get("summary") or {}
+        exc.add_note(f"the first {summary.get('duration_s', 0):g} s kept in {self.o.out}, marked incomplete")
+
+    def _result(self, stream) -> HilResult:
+        """The run's result from the counters so far and the telemetry's stream."""
+        s = self.s
         self.host["frames_sent"] = self.sender.frames_sent if self.sender else 0
         self.host["last_ack"] = self.last_ack
         self.host["frames_sent_by_id"] = {f"0x{k:03X}": v for k, v in sorted(self.sender.sent.items())} \
@@ -336,26 +390,24 @@ class HilRun:
         if self.device is not None and hasattr(self.device, "report"):
             firmware_counters["board"] = self.device.report()
         simulated_s = self.samples_sent * s.step_s
-        files = dict(self.recorder.files)
+        files = {}
         if self.logger is not None:
             files["can_log"] = str(self.o.out / ("can.log.gz" if self.can_log == "gz" else "can.log"))
         if self.tlog is not None:
             files["tlog"] = str(self.tlog.path)
         if self.o.out is not None:
             files["firmware_config"] = str(self.o.out / "rins-fw.conf")
-        result = HilResult(
+        return HilResult(
             scenario=s.name, transport=self.device.label, samples=s.n_steps, wall_s=self.wall_s,
             realtime_factor=(simulated_s / self.wall_s) if self.wall_s > 0 else float("inf"),
             host=self.host, firmware=firmware_counters, lost=lost,
             telemetry_messages=self.recorder.messages, telemetry_lost=stream.lost, statustext=self.recorder.texts,
-            nav_errors=self.recorder.errors.summary(),
             commands=[{"step": k, "mode": c.mode, "rate_rad_s": c.rate_rad_s, "angle_rad": c.angle_rad}
                       for k, c in self.schedule.applied],
             files=files, can_log=self.can_log, interrupted=self.interrupted, samples_sent=self.samples_sent,
             mavlink=self._mavlink_summary(stream), alignment=self.recorder.alignment,
+            telemetry_positions_without_attitude=self.recorder.positions_without_attitude,
         )
-        result.stream = stream  # the parsed MAVLink messages, with keep_telemetry
-        return result
 
     def _mavlink_summary(self, stream) -> dict:
         summary = {"addresses": self.monitor.addresses(), "forwarded": dict(self.monitor.forwarded),
@@ -366,7 +418,7 @@ class HilRun:
                                             "bad_signature": self.recorder.named_ints.get("sig_badsig", 0)}
         return summary
 
-    def _close(self, failed: bool) -> None:
+    def _close(self) -> None:
         """The device stopped and closed, the monitor's last datagrams taken
         (after a failure too: the outputs keep what came), the logs closed."""
         if self._closed:
@@ -382,8 +434,6 @@ class HilRun:
             if self.tlog is not None:
                 self.tlog.add(self.monitor.take_from_gcs())  # the ground station's side, after the firmware's
             self.monitor.close()
-        if failed and self.recorder is not None:
-            self.recorder.close()
 
     def _check_device(self, when: str) -> None:
         code = self.device.exit_code()
