@@ -229,6 +229,9 @@ class HilRun:
             self._close()
             self._keep_outputs_of_failed_run(exc)
             raise
+        if self.recorder is None:  # interrupted before the outputs were opened: nothing to keep
+            self._close()
+            raise KeyboardInterrupt
         result = self.collect_results()
         if self.interrupted:
             raise HilInterrupted(result)
