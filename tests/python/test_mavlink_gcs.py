@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 from fw_parameters import PARAMETER_COUNT
 from fw_parameters import PARAMETERS as PARAMS
+from mavproxy_support import Console
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
@@ -68,44 +69,6 @@ def gcs_port():
 
 
 # ------------------------------------------------------------- MAVProxy
-
-
-class Console:
-    """MAVProxy's console through pipes: commands in, output collected."""
-
-    def __init__(self, args: list[str], home: Path):
-        env = dict(os.environ, HOME=str(home))  # no ~/.mavproxy of the user's
-        self.proc = subprocess.Popen([str(BIN / "mavproxy.py"), *args], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True, cwd=home, env=env)
-        self.out = ""
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-
-    def _read(self) -> None:
-        for line in self.proc.stdout:
-            self.out += line
-
-    def type(self, command: str) -> None:
-        self.proc.stdin.write(command + "\n")
-        self.proc.stdin.flush()
-
-    def wait_for(self, text: str, timeout: float = 20.0, start: int = 0) -> int:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            at = self.out.find(text, start)
-            if at >= 0:
-                return at + len(text)
-            time.sleep(0.05)
-        raise AssertionError(f"MAVProxy did not print {text!r}; it printed:\n{self.out}")
-
-    def close(self) -> None:
-        if self.proc.poll() is None:
-            try:
-                self.type("exit")
-                self.proc.wait(timeout=10)
-            except (BrokenPipeError, subprocess.TimeoutExpired):
-                self.proc.kill()
-                self.proc.wait()
 
 
 def test_mavproxy_with_default_options_fetches_sets_and_commands(tmp_path, gcs_port):

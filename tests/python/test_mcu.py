@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fw_parameters import PARAMETER_COUNT, PARAMETERS
+from mavproxy_support import Console
 from pymavlink import mavutil
 
 from rins import core
@@ -210,57 +211,28 @@ def test_mavproxy_reads_and_sets_the_boards_parameters_on_the_tcp_serial_socket(
     on UART1, commands typed on its console: it sees the board, fetches all the parameters with the values the host configured,
     and `param set` changes one on the board (read back with `param fetch`,
     not from MAVProxy's cache)."""
-    import os
-    import subprocess
-    import sys
-    import threading
-
     s = replace(paper(60.0), turntable=replace(paper(60.0).turntable, rate_rad_s=np.radians(4.5)))
     # MAVProxy with no option but the link: the board's HEARTBEAT (component 1,
     # SURFACE_BOAT, GENERIC autopilot) is one it adopts as its vehicle by itself.
     board, can_line = _boot(firmware_config_text(s, 0.0, 0.3))
-    port = board.next_port()
-    env = dict(os.environ, HOME=str(tmp_path), PYTHONUNBUFFERED="1")  # no ~/.mavproxy of the user's; lines as printed
-    proxy = subprocess.Popen([str(Path(sys.executable).parent / "mavproxy.py"), f"--master=tcp:127.0.0.1:{port}"],
-                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                             cwd=tmp_path, env=env)
-    out: list[str] = []
-    threading.Thread(target=lambda: out.extend(proxy.stdout), daemon=True).start()
-
-    def wait_for(text: str, start: int = 0, timeout: float = 30.0) -> int:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            at = "".join(out).find(text, start)
-            if at >= 0:
-                return at + len(text)
-            time.sleep(0.05)
-        raise AssertionError(f"MAVProxy did not print {text!r}; it printed:\n{''.join(out)}")
-
-    def type_(command: str) -> None:
-        proxy.stdin.write(command + "\n")
-        proxy.stdin.flush()
-
+    console = Console([f"--master=tcp:127.0.0.1:{board.next_port()}"], tmp_path, timeout_s=30.0)
     try:
-        at = wait_for("Detected vehicle 1:1")
-        at = wait_for(f"Received {PARAMETER_COUNT} parameters", at)  # MAVProxy fetches them on its own once it sees a vehicle
-        type_("param status")
-        at = wait_for(f"Have {PARAMETER_COUNT}/{PARAMETER_COUNT} params", at)
-        type_("param show ROT_RATE_DPS")
-        at = wait_for("ROT_RATE_DPS", at)
-        shown = "".join(out)[at:at + 40].split()
+        at = console.wait_for("Detected vehicle 1:1")
+        # MAVProxy fetches them on its own once it sees a vehicle
+        at = console.wait_for(f"Received {PARAMETER_COUNT} parameters", start=at)
+        console.type("param status")
+        at = console.wait_for(f"Have {PARAMETER_COUNT}/{PARAMETER_COUNT} params", start=at)
+        console.type("param show ROT_RATE_DPS")
+        at = console.wait_for("ROT_RATE_DPS", start=at)
+        shown = console.out[at:at + 40].split()
         assert float(shown[0]) == pytest.approx(4.5, abs=1e-5), shown  # what the host configured
-        type_("param set TEL_ATT_HZ 5")
+        console.type("param set TEL_ATT_HZ 5")
         time.sleep(2.0)  # MAVProxy sends a set from its idle loop and retries until the PARAM_VALUE says 5
-        type_("param fetch TEL_ATT_HZ")
-        wait_for("TEL_ATT_HZ = 5.0", at)
-        assert "Unable to find parameter" not in "".join(out)
+        console.type("param fetch TEL_ATT_HZ")
+        console.wait_for("TEL_ATT_HZ = 5.0", start=at)
+        assert "Unable to find parameter" not in console.out
     finally:
-        proxy.terminate()
-        try:
-            proxy.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proxy.kill()
-            proxy.wait()
+        console.close()
         can_line.close()
         board.stop()
 
