@@ -12,7 +12,7 @@ import subprocess
 import can
 import pytest
 from proxy_support import REPO, firmware_behind_proxy
-from test_hil import assert_bit_identical_to_sil, paper
+from test_hil import assert_bit_identical_to_sil
 
 from rins.link.can_proxy import MODES, CannelloniBuffer, mode_named
 from rins.link.hil import HilOptions, run_hil
@@ -89,8 +89,8 @@ WINDOWS = {"cannelloni": 1000, "cannelloni-sort": 1000, "mixed": 256, "delay": 2
 
 
 @pytest.mark.parametrize("mode", list(MODES))  # every mode the proxy has
-def test_ten_minutes_through_the_proxy_lose_nothing_and_equal_sil(mode, tmp_path):
-    s = paper(600.0)
+def test_ten_minutes_through_the_proxy_lose_nothing_and_equal_sil(mode, tmp_path, ten_minute_sil):
+    s = ten_minute_sil.scenario
     window = WINDOWS.get(mode, 128)
     with firmware_behind_proxy(s, mode, tmp_path, window=window) as (device, mavlink_port, proxy):
         r = run_hil(s, HilOptions(device=device, mavlink=f"udpin:127.0.0.1:{mavlink_port}", window=window,
@@ -104,7 +104,7 @@ def test_ten_minutes_through_the_proxy_lose_nothing_and_equal_sil(mode, tmp_path
     assert r.lost == 0
     assert fwc["steps"] == s.n_steps and fwc["imu_missing"] == 0 and fwc["imu_out_of_order"] == 0
     assert fwc["encoder_stale"] == 0 and fwc["encoder_jump"] == 0
-    assert_bit_identical_to_sil(r, s)
+    assert_bit_identical_to_sil(r, s, ten_minute_sil.by_time)
     # every frame the proxy added is counted where it arrived
     assert fwc["imu_duplicate"] == wire["imu_frames"] - s.n_steps
     assert fwc["unknown_frames"] == to_device["foreign_added"]

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from fw_parameters import PARAMETERS
 from pymavlink.dialects.v20 import common as mavlink2
+from sil_support import TELEMETRY_EVERY, paper, sil_telemetry
 
 from rins import core
 from rins.analysis.alignment import summarise_alignment
@@ -25,7 +26,7 @@ from rins.calib import calfile
 from rins.link import dbc
 from rins.link.hil import HilOptions, parse_injection, run_hil
 from rins.link.mavlink_monitor import MavlinkMonitor
-from rins.sil import ins_config, nav_config, run_sil
+from rins.sil import ins_config, run_sil
 from rins.sim import scenario as sc
 from rins.sim.installation import measurement_matrix
 from rins.sim.simulation import Simulation
@@ -39,26 +40,14 @@ def firmware_built():
     subprocess.run(["make", "-s", "-C", str(REPO), "build/rins-fw"], check=True, capture_output=True)
 
 
-def paper(duration_s: float, scheme: str = "scheme3") -> sc.Scenario:
-    return replace(sc.load(REPO / "scenarios" / "paper" / f"{scheme}.toml"), duration_s=duration_s)
-
-
-def sil_telemetry(s: sc.Scenario, every: int) -> dict[int, np.void]:
-    """The SIL run of the same scenario and seed through the shared library,
-    converted by the core's own telemetry function."""
-    sim = Simulation(s, chunk_steps=50_000)
-    nav = core.Navigator(nav_config(s, sim.initial_encoder_rad))
-    sols = np.concatenate([nav.run(c.gyro_counts, c.accel_counts, c.encoder_rad, every).solutions for c in sim])
-    tel = core.telemetry(sols, (s.initial.latitude_rad, s.initial.longitude_rad, s.initial.height_m))
-    return {int(t["time_boot_ms"]): t for t in tel}
-
-
-def assert_bit_identical_to_sil(r, s: sc.Scenario) -> None:
+def assert_bit_identical_to_sil(r, s: sc.Scenario, sil: dict[int, np.void] | None = None) -> None:
     """Every ATTITUDE, ATTITUDE_QUATERNION, GLOBAL_POSITION_INT and
-    LOCAL_POSITION_NED field of a HIL run (kept telemetry) equals the SIL run's."""
-    sil = sil_telemetry(s, every=10)  # 10 Hz telemetry at 100 Hz
+    LOCAL_POSITION_NED field of a HIL run (kept telemetry) equals the SIL run's
+    (`sil`: the SIL telemetry of `s` by time_boot_ms, computed here if not given)."""
+    if sil is None:
+        sil = sil_telemetry(s)
     assert r.telemetry_lost == 0  # not one MAVLink message lost (sequence numbers)
-    assert_navigation_equals_sil(r.stream, sil, s.n_steps // 10)
+    assert_navigation_equals_sil(r.stream, sil, s.n_steps // TELEMETRY_EVERY)
 
 
 def assert_navigation_equals_sil(stream, sil: dict[int, np.void], count: int) -> None:
@@ -85,8 +74,8 @@ def assert_navigation_equals_sil(stream, sil: dict[int, np.void], count: int) ->
         assert (np.float32(m.x), np.float32(m.y), np.float32(m.vx), np.float32(m.vy)) == (t["x_m"], t["y_m"], t["vx_m_s"], t["vy_m_s"])
 
 
-def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
-    s = paper(600.0)
+def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit(ten_minute_sil):
+    s = ten_minute_sil.scenario
     r = run_hil(s, HilOptions(can_log=False, keep_telemetry=True))
     assert r.lost == 0
     assert r.firmware["imu_received"] == s.n_steps
@@ -95,7 +84,7 @@ def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit():
     assert r.firmware["exit_code"] == 0
     assert r.host["last_ack"] == s.n_steps  # cumulative acks: every sample consumed
     assert 0 < r.host["acks"] <= s.n_steps
-    assert_bit_identical_to_sil(r, s)
+    assert_bit_identical_to_sil(r, s, ten_minute_sil.by_time)
     # the other telemetry is there too
     for kind in ("HEARTBEAT", "SYS_STATUS", "HIGHRES_IMU", "NAMED_VALUE_FLOAT", "STATUSTEXT", "ESTIMATOR_STATUS"):
         assert r.stream.of_type(kind), kind

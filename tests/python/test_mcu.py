@@ -20,13 +20,13 @@ import pytest
 from fw_parameters import PARAMETER_COUNT, PARAMETERS
 from mavproxy_support import Console
 from pymavlink import mavutil
+from sil_support import paper
 
 from rins import core
 from rins.link.hil import HilOptions, parse_injection, run_hil
 from rins.link.hil.config import firmware_config_text
 from rins.link.targets import mcu
 from rins.sil import nav_config
-from rins.sim import scenario as sc
 from rins.sim.simulation import Simulation
 
 REPO = Path(__file__).resolve().parents[2]
@@ -43,23 +43,10 @@ def image_built():
     assert missing is None, missing
 
 
-def paper(duration_s: float, scheme: str = "scheme3") -> sc.Scenario:
-    return replace(sc.load(REPO / "scenarios" / "paper" / f"{scheme}.toml"), duration_s=duration_s)
-
-
-def sil_telemetry(s: sc.Scenario, every: int) -> dict[int, np.void]:
-    """The SIL library's run of the scenario, through the core's telemetry conversion."""
-    sim = Simulation(s, chunk_steps=50_000)
-    nav = core.Navigator(nav_config(s, sim.initial_encoder_rad))
-    sols = np.concatenate([nav.run(c.gyro_counts, c.accel_counts, c.encoder_rad, every).solutions for c in sim])
-    tel = core.telemetry(sols, (s.initial.latitude_rad, s.initial.longitude_rad, s.initial.height_m))
-    return {int(t["time_boot_ms"]): t for t in tel}
-
-
-def assert_stream_equals_sil(stream, s: sc.Scenario) -> int:
+def assert_stream_equals_sil(stream, sil: dict[int, np.void]) -> int:
     """Every ATTITUDE, ATTITUDE_QUATERNION, GLOBAL_POSITION_INT and
-    LOCAL_POSITION_NED field equals the SIL run's, to the bit; returns how many messages."""
-    sil = sil_telemetry(s, every=10)
+    LOCAL_POSITION_NED field equals the SIL run's (its telemetry by time_boot_ms), to the bit;
+    returns how many messages."""
     f32 = np.float32
     n = 0
     for m in stream.of_type("ATTITUDE"):
@@ -86,8 +73,8 @@ def assert_stream_equals_sil(stream, s: sc.Scenario) -> int:
 # The HIL runs here leave QEMU's instruction counting off (a quarter faster:
 # the emulated UART is the limit, docs/mcu.md); make bench counts.
 @pytest.mark.slow
-def test_ten_minutes_on_the_mcu_lose_nothing_and_equal_sil_to_the_bit():
-    s = paper(600.0)
+def test_ten_minutes_on_the_mcu_lose_nothing_and_equal_sil_to_the_bit(ten_minute_sil):
+    s = ten_minute_sil.scenario
     r = run_hil(s, HilOptions(can_log=False, target="mcu", mcu_icount=False, keep_telemetry=True))
     fw, board = r.firmware, r.firmware["board"]
     assert r.lost == 0 and r.transport.startswith("slcan")
@@ -101,7 +88,7 @@ def test_ten_minutes_on_the_mcu_lose_nothing_and_equal_sil_to_the_bit():
     assert board["slcan"]["frames_in"] == 2 * s.n_steps + 2  # encoder and IMU per sample, HOST_CONTROL start and end
     assert r.telemetry_lost == 0 and board["uart"]["mavlink_chunks_dropped"] == 0
     assert len(r.stream.of_type("ATTITUDE")) == len(r.stream.of_type("GLOBAL_POSITION_INT")) == 6000
-    assert assert_stream_equals_sil(r.stream, s) == 4 * 6000
+    assert assert_stream_equals_sil(r.stream, ten_minute_sil.by_time) == 4 * 6000
     assert "run ended: 60000 samples, 0 missing" in r.statustext
 
 
