@@ -6,7 +6,15 @@ behind the CAN proxy as a cannelloni-like bridge.  can-utils watch and
 disturb the bus: candump's count of the run's frames must be the run's,
 cangen's foreign frames must be counted by the firmware and the host, and
 survived.  If the VM cannot start, the test fails with the reason; it is
-never skipped."""
+never skipped.
+
+Two things the guest would spend most of its time on under software
+emulation are done here on the host, into the shared directory (the
+guest's /tmp is its own): the SIL reference (seconds here), and the
+compilation of the simulator's numba kernels, for a generic x86-64 CPU
+(NUMBA_CPU_NAME=generic: the cache is keyed on the CPU, and the guest's
+emulated one is not the host's; IEEE operations without fast-math give
+the same bits on either), which the guest loads from that cache."""
 
 from __future__ import annotations
 
@@ -18,12 +26,16 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "tests" / "vm" / "vcan_hil.py"
 MINUTES = "10"
 FOREIGN = 500  # cangen frames per part
+# what compiles every kernel the guest's simulation runs (the same scenario, briefly)
+WARM_UP = ("import sys; sys.path.insert(0, sys.argv[1]); from sil_support import paper; "
+           "from rins.sim.simulation import Simulation; [c for c in Simulation(paper(1.0), chunk_steps=50)]")
 
 
 def _native_vcan0() -> bool:
@@ -37,13 +49,24 @@ def _kernel() -> str:
     return kernels[-1]
 
 
+def _cache_files(folder: Path) -> set[Path]:
+    return set(folder.rglob("*.nbc"))
+
+
 @pytest.mark.vm
-def test_ten_minutes_over_socketcan_vcan0_lose_nothing_and_equal_sil(tmp_path):
+def test_ten_minutes_over_socketcan_vcan0_lose_nothing_and_equal_sil(tmp_path, ten_minute_sil):
     out = tmp_path / "vm"
     out.mkdir()
+    assert ten_minute_sil.scenario.duration_s == 60.0 * float(MINUTES)
+    sil_file = out / "sil_telemetry.npy"
+    np.save(sil_file, ten_minute_sil.rows, allow_pickle=False)
+    args = [str(out), "--minutes", MINUTES, "--foreign", str(FOREIGN), "--sil", str(sil_file)]
+    numba = {"NUMBA_CACHE_DIR": str(out / "numba-cache"), "NUMBA_CPU_NAME": "generic"}
+    subprocess.run([sys.executable, "-c", WARM_UP, str(REPO / "tests" / "python")], env=dict(os.environ, **numba),
+                   check=True, timeout=900)
+    compiled = _cache_files(out / "numba-cache")
     if _native_vcan0():
-        subprocess.run([sys.executable, str(SCRIPT), str(out), "--minutes", MINUTES, "--foreign", str(FOREIGN)],
-                       check=True, timeout=1500)
+        subprocess.run([sys.executable, str(SCRIPT), *args], check=True, timeout=1500, env=dict(os.environ, **numba))
         where = "native vcan0"
     else:
         vng = shutil.which("vng") or str(Path(sys.executable).parent / "vng")
@@ -51,7 +74,7 @@ def test_ten_minutes_over_socketcan_vcan0_lose_nothing_and_equal_sil(tmp_path):
             pytest.fail("virtme-ng (vng) is not installed in the venv")
         env = dict(os.environ)
         env["PATH"] = f"{Path(sys.executable).parent}:{env.get('PATH', '')}"
-        inner = f"{sys.executable} {SCRIPT} {out} --minutes {MINUTES} --foreign {FOREIGN}"
+        inner = " ".join(["env", *(f"{k}={v}" for k, v in numba.items()), sys.executable, str(SCRIPT), *args])
         cmd = [vng, "--disable-kvm", "--memory", "2G", "--cpus", "2", "--rwdir", str(out), "--run", _kernel(), "--", inner]
         proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=1500, cwd=REPO)
         where = "VM (virtme-ng, software emulation)"
@@ -61,6 +84,8 @@ def test_ten_minutes_over_socketcan_vcan0_lose_nothing_and_equal_sil(tmp_path):
     verdict = json.loads((out / "vcan_result.json").read_text())
     assert "error" not in verdict, verdict.get("traceback", verdict.get("error"))
     assert set(verdict["parts"]) == {"native", "bridge"}
+    print(f"SocketCAN HIL in {where}: SIL {verdict['sil']}; numba kernels compiled on the host {len(compiled)}, "
+          f"in the guest {len(_cache_files(out / 'numba-cache') - compiled)}; timeline {verdict['timeline']}")
     for name, part in verdict["parts"].items():
         fw, host, bus = part["firmware"], part["host"], part["bus"]
         print(f"SocketCAN HIL in {where}, {name}: "

@@ -1,7 +1,13 @@
 """Runs inside a VM (or on a machine with vcan): HIL over SocketCAN on vcan0,
 compared bit for bit with the SIL run, verdicts as JSON.
 
-    python tests/vm/vcan_hil.py OUTDIR [--minutes M] [--parts native,bridge] [--foreign N]
+    python tests/vm/vcan_hil.py OUTDIR [--minutes M] [--parts native,bridge] [--foreign N] [--sil FILE]
+
+--sil FILE: the SIL reference (sil_support.sil_telemetry_rows of scheme 3
+for M minutes, np.save'd) computed before; without it the SIL run is made
+here (under software emulation that is minutes the host does in seconds:
+the VM test computes it on the host and passes it through the shared
+directory, the guest's /tmp being its own).
 
 Parts:
   native  host and firmware both on vcan0 (python-can socketcan Bus, rins-fw
@@ -28,7 +34,6 @@ import subprocess
 import sys
 import time
 import traceback
-from dataclasses import replace
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
@@ -183,15 +188,26 @@ def main() -> int:
     minutes = float(sys.argv[sys.argv.index("--minutes") + 1]) if "--minutes" in sys.argv else 10.0
     parts = sys.argv[sys.argv.index("--parts") + 1].split(",") if "--parts" in sys.argv else ["native", "bridge"]
     foreign = int(sys.argv[sys.argv.index("--foreign") + 1]) if "--foreign" in sys.argv else 500
-    verdict: dict = {"ok": False, "parts": {}}
+    sil_file = Path(sys.argv[sys.argv.index("--sil") + 1]) if "--sil" in sys.argv else None
+    # where the time goes (seconds since the script started; the machine's uptime then)
+    start = time.monotonic()
+    timeline: dict = {"uptime_at_start_s": float(Path("/proc/uptime").read_text().split()[0])}
+    verdict: dict = {"ok": False, "parts": {}, "timeline": timeline}
     try:
         verdict["vcan"] = ensure_vcan0()
-        from test_hil import sil_telemetry
+        import numpy as np
+        from sil_support import by_time_boot_ms, paper, sil_telemetry_rows
 
-        from rins.sim import scenario as sc
-
-        s = replace(sc.load(REPO / "scenarios" / "paper" / "scheme3.toml"), duration_s=60.0 * minutes)
-        sil = sil_telemetry(s, every=10)
+        timeline["imported_s"] = time.monotonic() - start
+        s = paper(60.0 * minutes)
+        if sil_file is not None:
+            rows = np.load(sil_file, allow_pickle=False)
+            verdict["sil"] = f"computed before, read from {sil_file.name}"
+        else:
+            rows = sil_telemetry_rows(s)
+            verdict["sil"] = "computed here"
+        sil = by_time_boot_ms(rows)
+        timeline["sil_ready_s"] = time.monotonic() - start
         for name in parts:
             t0 = time.monotonic()
             v = {"native": part_native, "bridge": part_bridge}[name](s, sil, out, foreign)
@@ -199,6 +215,7 @@ def main() -> int:
             v["ok"] = (v["lost"] == 0 and v["mismatches"] == 0 and v["compared"] > 0
                        and v["firmware"]["imu_received"] == s.n_steps)
             verdict["parts"][name] = v
+            timeline[f"{name}_done_s"] = time.monotonic() - start
             (out / "vcan_result.json").write_text(json.dumps(verdict, indent=2, default=str) + "\n")
         # the first part's figures at the top, as before
         first = verdict["parts"][parts[0]]
