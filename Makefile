@@ -231,11 +231,6 @@ test-c-san: $(addprefix $(BUILD)/san/tests/,$(C_TESTS)) $(SLCAN_VECTORS)
 check-portable: $(CORE_OBJ) $(APP_OBJ)
 	@tools/check-portable.sh $^
 
-# ------------------------------------------------------------ Python tests
-
-test-py: $(VENV)/.stamp $(BUILD)/librins.so $(BUILD)/rins-fw $(BUILD)/dbc-roundtrip
-	$(VPY) -m pytest -q
-
 # -------------------------------------------------------------------- MCU
 
 # The firmware on a Cortex-M7 board: QEMU's mps2-an500 (docs/mcu.md).  The
@@ -283,6 +278,21 @@ $(BUILD)/mcu/probe/app_state.o: tools/mcu_app_state.c $(CORE_HDR) $(APP_HDR) $(C
 mcu: $(MCU_ELF) $(BUILD)/mcu/probe/app_state.o
 	@tools/mcu-report.sh $(BUILD)/mcu
 	@NM=arm-none-eabi-nm tools/check-portable.sh $(MCU_CORE_OBJ) $(MCU_APP_OBJ)
+
+# ------------------------------------------------------------ Python tests
+
+# First, alone, the tests marked exclusive (they edit a core source, so the
+# build changes under them); then the build is brought up to date again, and
+# the rest run on PYTEST_WORKERS pytest-xdist workers, the tests of one
+# xdist_group on one worker, in the order collected: the longest first
+# (tests/python/conftest.py; no reordering of the groups by their size).
+# The 25 slowest tests' times are printed at the end.
+PYTEST_WORKERS ?= 2
+TEST_PY_BUILT := $(BUILD)/librins.so $(BUILD)/rins-fw $(BUILD)/dbc-roundtrip $(MCU_ELF)
+test-py: $(VENV)/.stamp $(TEST_PY_BUILT)
+	$(VPY) -m pytest -q -m exclusive
+	@$(MAKE) --no-print-directory -s $(TEST_PY_BUILT)
+	$(VPY) -m pytest -q -m "not exclusive" -n $(PYTEST_WORKERS) --dist loadgroup --no-loadscope-reorder --durations=25
 
 # ------------------------------------------------------------------- fuzz
 

@@ -110,6 +110,7 @@ def test_a_failing_build_is_one_line_with_the_compilers_error(tmp_path, monkeypa
         core.ensure_library(lib, root)
 
 
+@pytest.mark.exclusive
 def test_rins_sil_after_an_edit_of_the_core_uses_the_rebuilt_library(tmp_path):
     """The checkout's own library: a core source touched after the build makes
     `rins sil` run make first (and the run then succeeds)."""

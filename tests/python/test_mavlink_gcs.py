@@ -368,7 +368,8 @@ def test_hil_routes_a_ground_station_to_the_firmware_during_the_run(tmp_path, gc
     results = {}
 
     def ground_station():
-        hb = conn.wait_heartbeat(timeout=10)
+        # from before `rins hil` starts: its imports and the firmware's start take seconds, more on a loaded machine
+        hb = conn.wait_heartbeat(timeout=60)
         results["heartbeat"] = hb
         conn.mav.param_request_list_send(conn.target_system, conn.target_component)
         names = set()
@@ -387,7 +388,7 @@ def test_hil_routes_a_ground_station_to_the_firmware_during_the_run(tmp_path, gc
     proc = subprocess.run([sys.executable, "-m", "rins", "hil", str(_short_scenario(tmp_path, "8 s")), "--speed", "1",
                            "--gcs", f"udp:127.0.0.1:{gcs_port}", "--out", str(out), "--no-progress"],
                           capture_output=True, text=True, cwd=REPO, timeout=120)
-    thread.join(timeout=20)
+    thread.join(timeout=70)
     conn.close()
     assert proc.returncode == 0, proc.stderr
     assert results["heartbeat"] is not None and results["params"] == PARAMS
