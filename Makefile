@@ -217,8 +217,9 @@ test-c: $(addprefix $(BUILD)/tests/,$(C_TESTS)) $(SLCAN_VECTORS)
 	@set -e; for t in $(filter $(BUILD)/tests/%,$^); do echo "== $$t"; $$t; done
 
 # The same tests built with clang (objects in $(BUILD)/clang; the generated
-# sources and the SLCAN vectors are shared).
-test-c-clang: | deps-test
+# sources and the SLCAN vectors are shared, so made by this make before the
+# sub-make starts: in make -j2 test a job beside it would make them too).
+test-c-clang: $(CAN_GEN_H) $(MAVLINK_STAMP) $(SLCAN_VECTORS) | deps-test
 	@$(MAKE) --no-print-directory CC=$(CLANG) BUILD=$(BUILD)/clang GEN=$(GEN) test-c
 
 test-c-san: $(addprefix $(BUILD)/san/tests/,$(C_TESTS)) $(SLCAN_VECTORS)
@@ -371,14 +372,12 @@ lint: $(VENV)/.stamp
 
 # ---------------------------------------------------------------- targets
 
+# The C phases (gcc, clang, portability, sanitizers, fuzz smoke, MCU build)
+# depend on none of each other's results: two at a time, each one's output
+# printed in one piece when it is done; then the Python tests.
 test: deps-test $(VENV)/.stamp
 	@$(MAKE) --no-print-directory lint
-	@$(MAKE) --no-print-directory test-c
-	@$(MAKE) --no-print-directory test-c-clang
-	@$(MAKE) --no-print-directory check-portable
-	@$(MAKE) --no-print-directory test-c-san
-	@$(MAKE) --no-print-directory fuzz-smoke
-	@$(MAKE) --no-print-directory mcu
+	@$(MAKE) --no-print-directory -j2 --output-sync=target test-c test-c-clang check-portable test-c-san fuzz-smoke mcu
 	@$(MAKE) --no-print-directory test-py
 
 run: $(VENV)/.stamp all
