@@ -217,8 +217,9 @@ test-c: $(addprefix $(BUILD)/tests/,$(C_TESTS)) $(SLCAN_VECTORS)
 	@set -e; for t in $(filter $(BUILD)/tests/%,$^); do echo "== $$t"; $$t; done
 
 # The same tests built with clang (objects in $(BUILD)/clang; the generated
-# sources and the SLCAN vectors are shared).
-test-c-clang: | deps-test
+# sources and the SLCAN vectors are shared, so made by this make before the
+# sub-make starts: in make -j2 test a job beside it would make them too).
+test-c-clang: $(CAN_GEN_H) $(MAVLINK_STAMP) $(SLCAN_VECTORS) | deps-test
 	@$(MAKE) --no-print-directory CC=$(CLANG) BUILD=$(BUILD)/clang GEN=$(GEN) test-c
 
 test-c-san: $(addprefix $(BUILD)/san/tests/,$(C_TESTS)) $(SLCAN_VECTORS)
@@ -230,11 +231,6 @@ test-c-san: $(addprefix $(BUILD)/san/tests/,$(C_TESTS)) $(SLCAN_VECTORS)
 # and libm; no socket, file or clock (tools/check-portable.sh).
 check-portable: $(CORE_OBJ) $(APP_OBJ)
 	@tools/check-portable.sh $^
-
-# ------------------------------------------------------------ Python tests
-
-test-py: $(VENV)/.stamp $(BUILD)/librins.so $(BUILD)/rins-fw $(BUILD)/dbc-roundtrip
-	$(VPY) -m pytest -q
 
 # -------------------------------------------------------------------- MCU
 
@@ -283,6 +279,21 @@ $(BUILD)/mcu/probe/app_state.o: tools/mcu_app_state.c $(CORE_HDR) $(APP_HDR) $(C
 mcu: $(MCU_ELF) $(BUILD)/mcu/probe/app_state.o
 	@tools/mcu-report.sh $(BUILD)/mcu
 	@NM=arm-none-eabi-nm tools/check-portable.sh $(MCU_CORE_OBJ) $(MCU_APP_OBJ)
+
+# ------------------------------------------------------------ Python tests
+
+# First, alone, the tests marked exclusive (they edit a core source, so the
+# build changes under them); then the build is brought up to date again, and
+# the rest run on PYTEST_WORKERS pytest-xdist workers, the tests of one
+# xdist_group on one worker, in the order collected: the longest first
+# (tests/python/conftest.py; no reordering of the groups by their size).
+# The 25 slowest tests' times are printed at the end.
+PYTEST_WORKERS ?= 2
+TEST_PY_BUILT := $(BUILD)/librins.so $(BUILD)/rins-fw $(BUILD)/dbc-roundtrip $(MCU_ELF)
+test-py: $(VENV)/.stamp $(TEST_PY_BUILT)
+	$(VPY) -m pytest -q -m exclusive
+	@$(MAKE) --no-print-directory -s $(TEST_PY_BUILT)
+	$(VPY) -m pytest -q -m "not exclusive" -n $(PYTEST_WORKERS) --dist loadgroup --no-loadscope-reorder --durations=25
 
 # ------------------------------------------------------------------- fuzz
 
@@ -361,14 +372,12 @@ lint: $(VENV)/.stamp
 
 # ---------------------------------------------------------------- targets
 
+# The C phases (gcc, clang, portability, sanitizers, fuzz smoke, MCU build)
+# depend on none of each other's results: two at a time, each one's output
+# printed in one piece when it is done; then the Python tests.
 test: deps-test $(VENV)/.stamp
 	@$(MAKE) --no-print-directory lint
-	@$(MAKE) --no-print-directory test-c
-	@$(MAKE) --no-print-directory test-c-clang
-	@$(MAKE) --no-print-directory check-portable
-	@$(MAKE) --no-print-directory test-c-san
-	@$(MAKE) --no-print-directory fuzz-smoke
-	@$(MAKE) --no-print-directory mcu
+	@$(MAKE) --no-print-directory -j2 --output-sync=target test-c test-c-clang check-portable test-c-san fuzz-smoke mcu
 	@$(MAKE) --no-print-directory test-py
 
 run: $(VENV)/.stamp all

@@ -18,14 +18,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fw_parameters import PARAMETER_COUNT, PARAMETERS
+from mavproxy_support import Console
 from pymavlink import mavutil
+from sil_support import paper
 
 from rins import core
 from rins.link.hil import HilOptions, parse_injection, run_hil
 from rins.link.hil.config import firmware_config_text
 from rins.link.targets import mcu
 from rins.sil import nav_config
-from rins.sim import scenario as sc
 from rins.sim.simulation import Simulation
 
 REPO = Path(__file__).resolve().parents[2]
@@ -42,23 +43,10 @@ def image_built():
     assert missing is None, missing
 
 
-def paper(duration_s: float, scheme: str = "scheme3") -> sc.Scenario:
-    return replace(sc.load(REPO / "scenarios" / "paper" / f"{scheme}.toml"), duration_s=duration_s)
-
-
-def sil_telemetry(s: sc.Scenario, every: int) -> dict[int, np.void]:
-    """The SIL library's run of the scenario, through the core's telemetry conversion."""
-    sim = Simulation(s, chunk_steps=50_000)
-    nav = core.Navigator(nav_config(s, sim.initial_encoder_rad))
-    sols = np.concatenate([nav.run(c.gyro_counts, c.accel_counts, c.encoder_rad, every).solutions for c in sim])
-    tel = core.telemetry(sols, (s.initial.latitude_rad, s.initial.longitude_rad, s.initial.height_m))
-    return {int(t["time_boot_ms"]): t for t in tel}
-
-
-def assert_stream_equals_sil(stream, s: sc.Scenario) -> int:
+def assert_stream_equals_sil(stream, sil: dict[int, np.void]) -> int:
     """Every ATTITUDE, ATTITUDE_QUATERNION, GLOBAL_POSITION_INT and
-    LOCAL_POSITION_NED field equals the SIL run's, to the bit; returns how many messages."""
-    sil = sil_telemetry(s, every=10)
+    LOCAL_POSITION_NED field equals the SIL run's (its telemetry by time_boot_ms), to the bit;
+    returns how many messages."""
     f32 = np.float32
     n = 0
     for m in stream.of_type("ATTITUDE"):
@@ -85,8 +73,8 @@ def assert_stream_equals_sil(stream, s: sc.Scenario) -> int:
 # The HIL runs here leave QEMU's instruction counting off (a quarter faster:
 # the emulated UART is the limit, docs/mcu.md); make bench counts.
 @pytest.mark.slow
-def test_ten_minutes_on_the_mcu_lose_nothing_and_equal_sil_to_the_bit():
-    s = paper(600.0)
+def test_ten_minutes_on_the_mcu_lose_nothing_and_equal_sil_to_the_bit(ten_minute_sil):
+    s = ten_minute_sil.scenario
     r = run_hil(s, HilOptions(can_log=False, target="mcu", mcu_icount=False, keep_telemetry=True))
     fw, board = r.firmware, r.firmware["board"]
     assert r.lost == 0 and r.transport.startswith("slcan")
@@ -100,7 +88,7 @@ def test_ten_minutes_on_the_mcu_lose_nothing_and_equal_sil_to_the_bit():
     assert board["slcan"]["frames_in"] == 2 * s.n_steps + 2  # encoder and IMU per sample, HOST_CONTROL start and end
     assert r.telemetry_lost == 0 and board["uart"]["mavlink_chunks_dropped"] == 0
     assert len(r.stream.of_type("ATTITUDE")) == len(r.stream.of_type("GLOBAL_POSITION_INT")) == 6000
-    assert assert_stream_equals_sil(r.stream, s) == 4 * 6000
+    assert assert_stream_equals_sil(r.stream, ten_minute_sil.by_time) == 4 * 6000
     assert "run ended: 60000 samples, 0 missing" in r.statustext
 
 
@@ -210,57 +198,28 @@ def test_mavproxy_reads_and_sets_the_boards_parameters_on_the_tcp_serial_socket(
     on UART1, commands typed on its console: it sees the board, fetches all the parameters with the values the host configured,
     and `param set` changes one on the board (read back with `param fetch`,
     not from MAVProxy's cache)."""
-    import os
-    import subprocess
-    import sys
-    import threading
-
     s = replace(paper(60.0), turntable=replace(paper(60.0).turntable, rate_rad_s=np.radians(4.5)))
     # MAVProxy with no option but the link: the board's HEARTBEAT (component 1,
     # SURFACE_BOAT, GENERIC autopilot) is one it adopts as its vehicle by itself.
     board, can_line = _boot(firmware_config_text(s, 0.0, 0.3))
-    port = board.next_port()
-    env = dict(os.environ, HOME=str(tmp_path), PYTHONUNBUFFERED="1")  # no ~/.mavproxy of the user's; lines as printed
-    proxy = subprocess.Popen([str(Path(sys.executable).parent / "mavproxy.py"), f"--master=tcp:127.0.0.1:{port}"],
-                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                             cwd=tmp_path, env=env)
-    out: list[str] = []
-    threading.Thread(target=lambda: out.extend(proxy.stdout), daemon=True).start()
-
-    def wait_for(text: str, start: int = 0, timeout: float = 30.0) -> int:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            at = "".join(out).find(text, start)
-            if at >= 0:
-                return at + len(text)
-            time.sleep(0.05)
-        raise AssertionError(f"MAVProxy did not print {text!r}; it printed:\n{''.join(out)}")
-
-    def type_(command: str) -> None:
-        proxy.stdin.write(command + "\n")
-        proxy.stdin.flush()
-
+    console = Console([f"--master=tcp:127.0.0.1:{board.next_port()}"], tmp_path, timeout_s=30.0)
     try:
-        at = wait_for("Detected vehicle 1:1")
-        at = wait_for(f"Received {PARAMETER_COUNT} parameters", at)  # MAVProxy fetches them on its own once it sees a vehicle
-        type_("param status")
-        at = wait_for(f"Have {PARAMETER_COUNT}/{PARAMETER_COUNT} params", at)
-        type_("param show ROT_RATE_DPS")
-        at = wait_for("ROT_RATE_DPS", at)
-        shown = "".join(out)[at:at + 40].split()
+        at = console.wait_for("Detected vehicle 1:1")
+        # MAVProxy fetches them on its own once it sees a vehicle
+        at = console.wait_for(f"Received {PARAMETER_COUNT} parameters", start=at)
+        console.type("param status")
+        at = console.wait_for(f"Have {PARAMETER_COUNT}/{PARAMETER_COUNT} params", start=at)
+        console.type("param show ROT_RATE_DPS")
+        at = console.wait_for("ROT_RATE_DPS", start=at)
+        shown = console.out[at:at + 40].split()
         assert float(shown[0]) == pytest.approx(4.5, abs=1e-5), shown  # what the host configured
-        type_("param set TEL_ATT_HZ 5")
+        console.type("param set TEL_ATT_HZ 5")
         time.sleep(2.0)  # MAVProxy sends a set from its idle loop and retries until the PARAM_VALUE says 5
-        type_("param fetch TEL_ATT_HZ")
-        wait_for("TEL_ATT_HZ = 5.0", at)
-        assert "Unable to find parameter" not in "".join(out)
+        console.type("param fetch TEL_ATT_HZ")
+        console.wait_for("TEL_ATT_HZ = 5.0", start=at)
+        assert "Unable to find parameter" not in console.out
     finally:
-        proxy.terminate()
-        try:
-            proxy.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proxy.kill()
-            proxy.wait()
+        console.close()
         can_line.close()
         board.stop()
 
