@@ -213,3 +213,50 @@ def test_positions_without_their_attitude_are_counted_and_do_not_wait_without_bo
     assert recorder.positions_without_attitude == n and recorder.rows == 0
     run = recorder.finish({"telemetry_positions_without_attitude": recorder.positions_without_attitude})
     assert run["summary"] is None and len(pd.read_csv(tmp_path / "navigation.csv")) == 0
+
+
+_INTERRUPTED_SEND = r'''
+import os, signal, sys, threading, time
+from pathlib import Path
+from pymavlink.dialects.v20 import common as mavlink2
+from rins.link.hil.outputs import RecorderProcess
+from rins.sim import scenario as sc
+
+recorder = RecorderProcess(sc.load(Path(sys.argv[1])), Path(sys.argv[2]))
+mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+beat = mavlink2.MAVLink_heartbeat_message(11, 0, 0, 0, 3, 3)
+batch = [(0.0, b"".join(beat.pack(mav) for _ in range(50)), ()) for _ in range(1000)]  # ~1 MB, the pipe 64 KiB
+os.kill(recorder.process.pid, signal.SIGSTOP)  # the recorder busy: the write blocks on a full pipe
+
+
+def interrupt_then_resume():
+    time.sleep(0.5)
+    os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C in the middle of the write
+    time.sleep(0.5)
+    os.kill(recorder.process.pid, signal.SIGCONT)
+
+
+threading.Thread(target=interrupt_then_resume).start()
+try:
+    recorder.feed(batch)
+    time.sleep(10)  # the run goes on: the Ctrl-C lands in the batch's write or here
+    print("not interrupted")
+except KeyboardInterrupt:
+    pass
+recorder.close()
+run = recorder.finish({"interrupted": True}, complete=False)
+print("messages", recorder.messages, "complete", run["complete"])
+'''
+
+
+def test_a_ctrl_c_while_a_batch_goes_to_the_recorder_process_leaves_it_whole(tmp_path):
+    """The Ctrl-C test's rare hang, made certain: the recorder process
+    stopped, so the write of a batch blocks on the full pipe; SIGINT, then
+    the recorder resumed.  The batch arrives whole (the pipe's own writer
+    thread, which no Ctrl-C interrupts), so the recorder answers close and
+    finish: every message counted, the run marked incomplete (half a pickle
+    would leave both waiting for ever: the timeout)."""
+    proc = subprocess.run([sys.executable, "-c", _INTERRUPTED_SEND, str(S3), str(tmp_path / "out")],
+                          capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["messages", str(1000 * 50), "complete", "False"]

@@ -28,9 +28,11 @@ has -- and run.json written with `extra`, the run's own record) or abort()
 from __future__ import annotations
 
 import pickle
+import queue
 import signal
 import subprocess
 import sys
+import threading
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -48,6 +50,7 @@ from ..mavlink_monitor import ParsedStream
 from .alignment import alignment_from_telemetry
 
 _ATTITUDES_KEPT = 4096  # ATTITUDE by time, waiting for their GLOBAL_POSITION_INT
+_END_OF_PIPE = object()  # RecorderProcess: the writer thread's last item
 ROWS_PER_CHUNK = 600  # rows given to the tables at a time: a minute of the default 10 Hz (one Parquet row group)
 
 
@@ -254,12 +257,25 @@ def _recorder_main() -> None:
 class RecorderProcess:
     """TelemetryRecorder in a process of its own (the same interface: feed,
     close, finish, abort; messages, texts, rows, alignment, signatures,
-    named_ints, positions_without_attitude after close); the sinks stay here."""
+    named_ints, positions_without_attitude after close); the sinks stay here.
+
+    The pipe to it is written by a thread of its own: a Ctrl-C is raised in
+    the main thread only (even between two writes of one buffered flush),
+    so an item always goes down whole -- half a pickle would leave the
+    recorder waiting for the rest and the run for its answer.  The queue is
+    short, so a recorder that falls behind holds the run back instead of
+    filling memory."""
+
+    QUEUE_BATCHES = 4
 
     def __init__(self, s: sc.Scenario, out_dir: Path | None, sinks: list[TelemetrySink] | None = None,
                  key: bytes | None = None, formats: Sequence[str] = ("csv",), metadata: Mapping | None = None):
         self.process = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,
                                         stdout=subprocess.PIPE)
+        self._queue: queue.Queue = queue.Queue(maxsize=self.QUEUE_BATCHES)
+        self._write_error: BaseException | None = None
+        self._writer = threading.Thread(target=self._write_items, name="rins-recorder-pipe", daemon=True)
+        self._writer.start()
         self._send((s, out_dir, key, tuple(formats), dict(metadata or {})))
         self.sinks = list(sinks or [])
         self.messages = self.rows = self.positions_without_attitude = 0
@@ -269,10 +285,36 @@ class RecorderProcess:
         self.named_ints: dict[str, int] = {}
         self._closed = self._ended = False
 
+    def _write_items(self) -> None:
+        """The writer thread: each item pickled down the pipe; _END_OF_PIPE closes it."""
+        stdin = self.process.stdin
+        assert stdin is not None
+        while True:
+            item = self._queue.get()
+            try:
+                if item is _END_OF_PIPE:
+                    stdin.close()
+                    return
+                pickle.dump(item, stdin)
+                stdin.flush()
+            except OSError as exc:  # the recorder is gone: _answer says so
+                self._write_error = exc
+                return
+
     def _send(self, item) -> None:
-        assert self.process.stdin is not None
-        pickle.dump(item, self.process.stdin)
-        self.process.stdin.flush()
+        """The item to the writer thread (waiting while the queue is full);
+        nothing once the writer has stopped on an error (_answer tells it)."""
+        while self._writer.is_alive():
+            try:
+                self._queue.put(item, timeout=0.5)
+                return
+            except queue.Full:
+                continue
+
+    def _end(self) -> None:
+        self._send(_END_OF_PIPE)
+        self._writer.join(timeout=60)
+        self.process.wait(timeout=60)
 
     def _answer(self):
         assert self.process.stdout is not None
@@ -280,7 +322,7 @@ class RecorderProcess:
             return pickle.load(self.process.stdout)
         except EOFError:
             raise RuntimeError(f"the telemetry recorder process ended (exit code {self.process.wait()}); "
-                               "its error is on stderr") from None
+                               f"its error is on stderr{f' ({self._write_error})' if self._write_error else ''}") from None
 
     def feed(self, datagrams: list[tuple[float, bytes, tuple]]) -> None:
         if not datagrams or self._closed:
@@ -319,11 +361,6 @@ class RecorderProcess:
         self._ended = True
         self._send(("abort",))
         self._end()
-
-    def _end(self) -> None:
-        assert self.process.stdin is not None
-        self.process.stdin.close()
-        self.process.wait(timeout=60)
 
 
 if __name__ == "__main__":
