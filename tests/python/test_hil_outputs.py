@@ -222,6 +222,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from rins.link.hil.outputs import RecorderProcess
 from rins.sim import scenario as sc
 
+signal.signal(signal.SIGINT, signal.default_int_handler)  # as Python sets it, even in a background job
 recorder = RecorderProcess(sc.load(Path(sys.argv[1])), Path(sys.argv[2]))
 mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
 beat = mavlink2.MAVLink_heartbeat_message(11, 0, 0, 0, 3, 3)

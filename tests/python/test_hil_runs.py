@@ -78,7 +78,10 @@ def test_ctrl_c_stops_the_firmware_and_keeps_what_the_run_has(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "rins", "hil", str(REPO / "scenarios" / "paper" / "scheme3.toml"),
                              "--duration", "2 h", "--speed", "20", "--out", str(out), "--no-progress", "--can-log", "gz",
                              "--mavlink", "udpin:127.0.0.1:0"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO,
+                            # SIGINT back to its default, whatever this process inherited (a background
+                            # job ignores it, and so would Python and the run: test_cli_contract's rule)
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     telemetry = out / "navigation.csv.partial"  # the table being written
     while time.monotonic() < deadline and (not telemetry.exists() or telemetry.stat().st_size < 2000):
