@@ -372,12 +372,11 @@ lint: $(VENV)/.stamp
 
 # ---------------------------------------------------------------- targets
 
-# The C phases (gcc, clang, portability, sanitizers, fuzz smoke, MCU build)
-# depend on none of each other's results: two at a time, each one's output
-# printed in one piece when it is done; then the Python tests.
+# Lint and the C phases (gcc, clang, portability, sanitizers, fuzz smoke,
+# MCU build) depend on none of each other's results: two at a time, each
+# one's output printed in one piece when it is done; then the Python tests.
 test: deps-test $(VENV)/.stamp
-	@$(MAKE) --no-print-directory lint
-	@$(MAKE) --no-print-directory -j2 --output-sync=target test-c test-c-clang check-portable test-c-san fuzz-smoke mcu
+	@$(MAKE) --no-print-directory -j2 --output-sync=target lint test-c test-c-clang check-portable test-c-san fuzz-smoke mcu
 	@$(MAKE) --no-print-directory test-py
 
 run: $(VENV)/.stamp all
