@@ -35,6 +35,7 @@ cost is the truth trajectory, is numpy.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 
@@ -133,13 +134,22 @@ class IdealIncrements:
             self._f_b = np.ascontiguousarray(f_b[0])
 
     def __call__(self, first: int, theta_prev: np.ndarray, omega_prev: np.ndarray, accel: np.ndarray,
-                 worker: Executor | None = None) -> tuple[np.ndarray, np.ndarray]:
+                 worker: Executor | None = None, worker_share: float = 0.5,
+                 worker_first: Callable[[], object] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(dtheta, dv) for steps first, first + 1, ...; with a worker, at
-        rest, the second half of the steps is computed there meanwhile."""
+        rest, the last `worker_share` of the steps is computed there
+        meanwhile, after `worker_first()` (other work of the caller's that
+        the worker does first, so that both threads finish together; its
+        result is dropped: the callable keeps what it needs)."""
         n = theta_prev.shape[0]
         if not self.trajectory.stationary:
+            job = worker.submit(worker_first) if worker is not None and worker_first is not None else None
+            if job is None and worker_first is not None:
+                worker_first()
             t_start = (np.arange(first, first + n) - 1) * self.step_s
             dtheta, dv = moving_increments(self.trajectory, t_start, self.step_s, theta_prev, omega_prev, accel)
+            if job is not None:
+                job.result()
             return np.ascontiguousarray(dtheta.T), np.ascontiguousarray(dv.T)
         if not self._reuse:
             dtheta, dv = np.empty((n, 3)), np.empty((n, 3))
@@ -157,11 +167,19 @@ class IdealIncrements:
                                           self.step_s, self._omega_b, self._f_b, dtheta[lo:hi], dv[lo:hi])
 
         if worker is None:
+            if worker_first is not None:
+                worker_first()
             part(0, n)
         else:
-            half = n // 2
-            job = worker.submit(part, half, n)
-            part(0, half)
+            split = n - int(round(worker_share * n))
+
+            def worker_part() -> None:
+                if worker_first is not None:
+                    worker_first()
+                part(split, n)
+
+            job = worker.submit(worker_part)
+            part(0, split)
             job.result()
         return dtheta, dv
 

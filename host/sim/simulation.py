@@ -23,6 +23,10 @@ from .turntable import Encoder, SchemePlan, TurntableState, propagate_from
 # Below this many steps a chunk is measured in one thread (handing work to
 # the worker costs more than it saves).
 PARALLEL_MIN_STEPS = 2048
+# The worker's share of the ideal increments, beside the encoder (which
+# costs about 0.4 of the ideal increments a sample, measured: 8 against
+# 19 ns): (1 - 0.4) / 2, so that both threads end the first phase together.
+WORKER_SHARE_OF_IDEAL = 0.3
 
 
 @dataclass
@@ -126,29 +130,34 @@ class Simulation:
                                       (arrays.theta[: n + 1], arrays.omega[: n + 1], arrays.scratch[:n]))
         theta_prev, theta_end = theta[:-1], theta[1:]
         omega_prev, omega_end = omega[:-1], omega[1:]
-        # Two threads (the kernels release the GIL): the ideal increments
-        # half each, then the accelerometer triad and the encoder in the
-        # worker while this one does the gyros; each triad has its own random
-        # stream, and samples are independent, so the result is the same.
-        # Short chunks (HIL blocks) are cheaper done in one thread.
+        # Two threads (the kernels release the GIL), in two phases that each
+        # end with both threads done: the encoder and the last
+        # WORKER_SHARE_OF_IDEAL of the ideal increments in the worker while this
+        # thread does the rest of them; then the accelerometer triad in the
+        # worker while this one does the gyros.  The triads and the encoder
+        # have random streams of their own, and samples of the ideal
+        # increments are independent, so the result does not depend on the
+        # threads.  Short chunks (HIL blocks) are cheaper done in one thread.
         parallel = self.parallel and n >= PARALLEL_MIN_STEPS
-        dtheta, dv = self.ideal_increments(first, theta_prev, omega_prev, accel, self._pool if parallel else None)
-
         gyro_out = accel_out = encoder_out = None
         if arrays is not None:
             gyro_out, accel_out, encoder_out = arrays.gyro_counts[:n], arrays.accel_counts[:n], arrays.encoder_rad[:n]
+        readings: list[np.ndarray] = []
 
-        def accel_and_encoder():
-            return (self.accel.measure(dv, first, accel_out),
-                    self.encoder.read(theta_prev, omega_prev, accel, theta_end, omega_end, accel_all[1:], encoder_out))
+        def read_encoder() -> None:
+            readings.append(self.encoder.read(theta_prev, omega_prev, accel, theta_end, omega_end, accel_all[1:],
+                                              encoder_out))
 
+        dtheta, dv = self.ideal_increments(first, theta_prev, omega_prev, accel, self._pool if parallel else None,
+                                           WORKER_SHARE_OF_IDEAL, read_encoder)
+        (encoder,) = readings
         if parallel:
-            job = self._pool.submit(accel_and_encoder)
+            job = self._pool.submit(self.accel.measure, dv, first, accel_out)
             gyro_counts = self.gyro.measure(dtheta, first, gyro_out)
-            accel_counts, encoder = job.result()
+            accel_counts = job.result()
         else:
             gyro_counts = self.gyro.measure(dtheta, first, gyro_out)
-            accel_counts, encoder = accel_and_encoder()
+            accel_counts = self.accel.measure(dv, first, accel_out)
 
         first_output = -(-first // self.output_every) * self.output_every
         out_steps = np.arange(first_output, first + n, self.output_every)

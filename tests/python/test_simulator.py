@@ -248,26 +248,27 @@ def test_quantisation_conserves_the_remainder():
         assert np.all(excess >= -1e-6) and np.all(excess < 1 + 1e-6)  # within one lsb, always
 
 
-def test_chunking_does_not_change_a_bit():
+@pytest.mark.parametrize("trajectory", [SHIP, TrajectoryConfig()], ids=["ship", "stationary"])
+def test_chunking_threads_and_recycling_do_not_change_a_bit(trajectory):
+    """Chunks of 3000 steps run in two threads (PARALLEL_MIN_STEPS), of
+    1000 and 777 in one; parallel=False and recycled arrays in between."""
     s = Scenario(
-        duration_s=30.0, trajectory=SHIP,
+        duration_s=30.0, trajectory=trajectory,
         turntable=replace(SPIN, encoder_noise_rad=1e-5, encoder_resolution_rad=1e-6),
         gyro=TriadConfig(noise=(1e-6,) * 3, bias_instability=(1e-7,) * 3, correlation_time_s=60.0),
         accel=TriadConfig(lsb=1e-9, noise=(1e-5,) * 3))
     runs = []
-    for chunk in (3000, 1000, 777, 1):
-        if chunk == 1:
-            s1 = replace(s, duration_s=0.5)
-            sim = Simulation(s1, chunk_steps=1)
-        else:
-            sim = Simulation(s, chunk_steps=chunk)
-        parts = list(sim)
-        runs.append((np.concatenate([p.gyro_counts for p in parts]), np.concatenate([p.accel_counts for p in parts]),
-                     np.concatenate([p.encoder_rad for p in parts])))
-    for other in runs[1:3]:
+    sims = [Simulation(s, chunk_steps=3000), Simulation(s, chunk_steps=1000), Simulation(s, chunk_steps=777),
+            Simulation(s, chunk_steps=3000, parallel=False), Simulation(s, chunk_steps=2500, recycle=1),
+            Simulation(replace(s, duration_s=0.5), chunk_steps=1)]
+    for sim in sims:
+        # (copies: a recycled chunk's arrays are written again two chunks on)
+        parts = [(p.gyro_counts.copy(), p.accel_counts.copy(), p.encoder_rad.copy()) for p in sim]
+        runs.append(tuple(np.concatenate([p[i] for p in parts]) for i in range(3)))
+    for other in runs[1:-1]:
         for a, b in zip(runs[0], other):
             assert a.tobytes() == b.tobytes()
-    for a, b in zip(runs[0], runs[3]):
+    for a, b in zip(runs[0], runs[-1]):
         assert a[: b.shape[0]].tobytes() == b.tobytes()
 
 
