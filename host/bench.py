@@ -90,10 +90,10 @@ def emit_ratio(name: str, numerator: str, denominator: str, note: str = "") -> N
 
 
 def paper_scenario(duration_s: float = 86400.0, all_errors: bool = True):
+    from .sim import paper_schemes, units
     from .sim import scenario as sc
-    from .sim import units
 
-    s = sc.load(REPO / "scenarios" / "paper" / "scheme3.toml")
+    s = sc.load(paper_schemes.scenario_path("scheme3"))
     s = replace(s, duration_s=duration_s)
     if all_errors:
         # every error of the model on, on top of the paper's set

@@ -34,15 +34,15 @@ import numpy as np
 
 from ..batch.execute import RunFailure, Task, error_line, run_tasks, spec_task, task_key
 from ..batch.runs import ATTITUDE_KEYS, RunOutcome, RunSpec, execute_run
+from ..sim import paper_schemes
 from ..sim import scenario as sc
+from ..sim.paper_schemes import SCHEMES
 from ..sim.units import NMI
 from . import report
 from .error_model import propagate_error_model
 from .report import TABLE_KEYS
 
 REPO = Path(__file__).resolve().parents[2]
-SCENARIO_DIR = REPO / "scenarios" / "paper"
-SCHEMES = ("orthogonal", "scheme1", "scheme2", "scheme3")
 SCHEME_TITLES = {
     "orthogonal": "Orthogonal scheme",
     "scheme1": "Non-orthogonal scheme 1",
@@ -150,7 +150,7 @@ def self_aligned_scenario(primary: sc.Scenario) -> sc.Scenario:
 
 def scenario_path(scheme: str) -> Path:
     """The scenario file of one of the paper's schemes."""
-    return SCENARIO_DIR / f"{scheme}.toml"
+    return paper_schemes.scenario_path(scheme)
 
 
 def build_cases(duration_s: float | None, runs: int, budget: bool = True) -> list[Case]:

@@ -19,10 +19,8 @@ import numpy as np
 
 from ..sim import calplan, units
 from ..sim import scenario as sc
+from ..sim.paper_schemes import SCHEMES, scenario_path
 from .fisher import fisher_information
-
-REPO = Path(__file__).resolve().parents[2]
-SCHEMES = ("orthogonal", "scheme1", "scheme2", "scheme3")
 
 # group -> (triad, parameter prefix, dimension, unit)
 GROUPS = {
@@ -52,12 +50,11 @@ class PlanRow:
 
 
 def compare_plans(plan_paths, schemes=SCHEMES, scheme_dir: Path | None = None) -> list[PlanRow]:
-    scheme_dir = scheme_dir or REPO / "scenarios" / "paper"
     rows = []
     for plan_path in plan_paths:
         plan = calplan.load(plan_path)
         for name in schemes:
-            p = with_installation(plan, sc.load(scheme_dir / f"{name}.toml"))
+            p = with_installation(plan, sc.load(scenario_path(name, scheme_dir)))
             results = {t: fisher_information(p, t) for t in ("gyro", "accel")}
             sigma = {}
             for group, (triad, prefix, dim, unit) in GROUPS.items():
@@ -102,12 +99,11 @@ def end_to_end(plan: calplan.CalibrationPlan, schemes=SCHEMES, duration_s: float
     from ..sil import run_sil
     from .lab import drawing_calibration, field_scenario, run_simulated, truth_calibration
 
-    scheme_dir = scheme_dir or REPO / "scenarios" / "paper"
     plan = replace(plan, gyro_truth=replace(plan.gyro_truth, asymmetry=0.0, g_sensitivity=0.0),
                    accel_truth=replace(plan.accel_truth, asymmetry=0.0))
     rows = []
     for name in schemes:
-        base = sc.load(scheme_dir / f"{name}.toml")
+        base = sc.load(scenario_path(name, scheme_dir))
         if duration_s is not None:
             base = replace(base, duration_s=duration_s)
         p = with_installation(plan, base)

@@ -23,6 +23,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from ..sim import paper_schemes
 from .common import EXIT_OK, CliError, add_command, load_scenario, number, prepare_outputs, progress_bar
 
 SEED = number(0, 2**63 - 1, "an integer in [0, 2^63 - 1]", integer=True)
@@ -58,13 +59,11 @@ def _plan(path: Path):
 
 
 def _schemes(names: list[str] | None) -> tuple[str, ...]:
-    from ..calib import compare
-
     if names is None:
-        return compare.SCHEMES
+        return paper_schemes.SCHEMES
     for name in names:
-        if name not in compare.SCHEMES:
-            raise CliError(f"--schemes: {name!r} is not an installation; allowed: {', '.join(compare.SCHEMES)}")
+        if name not in paper_schemes.SCHEMES:
+            raise CliError(f"--schemes: {name!r} is not an installation; allowed: {', '.join(paper_schemes.SCHEMES)}")
     return tuple(names)
 
 
@@ -105,7 +104,7 @@ def _compare(args: argparse.Namespace, schemes: tuple[str, ...]) -> int:
 def _end_to_end(args: argparse.Namespace, plan, schemes: tuple[str, ...]) -> int:
     from ..calib import compare
 
-    durations = {name: load_scenario(compare.REPO / "scenarios" / "paper" / f"{name}.toml", args.duration).duration_s
+    durations = {name: load_scenario(paper_schemes.scenario_path(name), args.duration).duration_s
                  for name in schemes}  # --duration checked at each scheme's rate
     rows = []
     with progress_bar(len(schemes), "end to end", "scheme", args.no_progress) as bar:

@@ -29,11 +29,11 @@ from rins.analysis.alignment import format_alignment, summarise_alignment, with_
 from rins.analysis.alignment_theory import alignment_bound, rotating_limit, static_limit
 from rins.sil import run_sil
 from rins.sim import scenario as sc
+from rins.sim.paper_schemes import SCHEMES
 from rins.sim.units import ARCMIN, ARCSEC, DEG, HOUR
 
 REPO = Path(__file__).resolve().parents[2]
 ALIGNMENT = REPO / "scenarios" / "alignment"
-SCHEMES = ("orthogonal", "scheme1", "scheme2", "scheme3")
 
 
 def paper(scheme: str = "orthogonal", scale_factors: bool = True) -> sc.Scenario:
