@@ -32,33 +32,40 @@ MODELS = ("eq8", "physical")
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("analyze", help="installation analysis (Table 1, Eq. 8, orthogonal experiment, optimiser)")
-    s = p.add_subparsers(dest="what", required=True)
-    t = add_command(s, "table1", run_table1, help="the paper's Table 1 beside Eq. 8 and the physical model")
-    t.add_argument("--format", choices=("text", "json"), default="text")
-    t.add_argument("--bias", default="2 mGal", help="bias on each accelerometer axis (default: 2 mGal, the paper's)")
-    a = add_command(s, "angles", run_angles, help="equivalent errors of one installation")
-    a.add_argument("--alpha", nargs=3, type=ELEVATION, required=True, metavar="DEG", help="elevations alpha1..3 (deg)")
-    a.add_argument("--beta", nargs=3, type=AZIMUTH, required=True, metavar="DEG", help="azimuths beta1..3 (deg)")
-    a.add_argument("--bias", default="2 mGal", help="bias per axis, e.g. '2 mGal' or '0.01 deg/h'")
-    a.add_argument("--format", choices=("text", "json"), default="text")
-    o = add_command(s, "oa", run_oa, help="L25(5^6) orthogonal experiment over the six angles (levels 15..75 deg)")
-    o.add_argument("--model", choices=MODELS, default="eq8")
-    o.add_argument("--format", choices=("text", "json"), default="text")
-    o.add_argument("--bias", default="2 mGal")
-    z = add_command(s, "optimise", run_optimise, aliases=["optimize"],
-                    help="angles minimising an objective (scipy differential evolution)")
-    z.add_argument("--objective", choices=("vertical", "horizontal", "noise", "combined"), default="combined")
-    z.add_argument("--model", choices=MODELS, default="physical")
-    z.add_argument("--cond-max", type=number(1.0, 1e6, "a condition number in [1, 1e6]"), default=20.0,
-                   help="condition-number bound on the installation (default 20; a condition number is >= 1)")
-    z.add_argument("--top", type=number(1, 1000, "an integer in [1, 1000]", integer=True), default=5)
-    z.add_argument("--seed", type=number(0, 2**32 - 1, "an integer in [0, 2^32 - 1]", integer=True), default=1)
-    z.add_argument("--bias", default="2 mGal")
-    z.add_argument("--format", choices=("text", "json"), default="text")
-    z.add_argument("--no-progress", action="store_true")
-    g = add_command(s, "alignment", run_alignment,
-                    help="a self-aligned start-up of a scenario against the theoretical limits (docs/alignment.md)")
-    g.add_argument("scenario", type=Path, help="scenario file (the default [alignment] plan is added if it has none)")
+    analyses = p.add_subparsers(dest="what", required=True)
+    table1 = add_command(analyses, "table1", run_table1,
+                         help="the paper's Table 1 beside Eq. 8 and the physical model")
+    table1.add_argument("--format", choices=("text", "json"), default="text")
+    table1.add_argument("--bias", default="2 mGal",
+                        help="bias on each accelerometer axis (default: 2 mGal, the paper's)")
+    angles = add_command(analyses, "angles", run_angles, help="equivalent errors of one installation")
+    angles.add_argument("--alpha", nargs=3, type=ELEVATION, required=True, metavar="DEG",
+                        help="elevations alpha1..3 (deg)")
+    angles.add_argument("--beta", nargs=3, type=AZIMUTH, required=True, metavar="DEG", help="azimuths beta1..3 (deg)")
+    angles.add_argument("--bias", default="2 mGal", help="bias per axis, e.g. '2 mGal' or '0.01 deg/h'")
+    angles.add_argument("--format", choices=("text", "json"), default="text")
+    oa = add_command(analyses, "oa", run_oa,
+                     help="L25(5^6) orthogonal experiment over the six angles (levels 15..75 deg)")
+    oa.add_argument("--model", choices=MODELS, default="eq8")
+    oa.add_argument("--format", choices=("text", "json"), default="text")
+    oa.add_argument("--bias", default="2 mGal")
+    optimise = add_command(analyses, "optimise", run_optimise, aliases=["optimize"],
+                           help="angles minimising an objective (scipy differential evolution)")
+    optimise.add_argument("--objective", choices=("vertical", "horizontal", "noise", "combined"), default="combined")
+    optimise.add_argument("--model", choices=MODELS, default="physical")
+    optimise.add_argument("--cond-max", type=number(1.0, 1e6, "a condition number in [1, 1e6]"), default=20.0,
+                          help="condition-number bound on the installation (default 20; a condition number is >= 1)")
+    optimise.add_argument("--top", type=number(1, 1000, "an integer in [1, 1000]", integer=True), default=5)
+    optimise.add_argument("--seed", type=number(0, 2**32 - 1, "an integer in [0, 2^32 - 1]", integer=True),
+                          default=1)
+    optimise.add_argument("--bias", default="2 mGal")
+    optimise.add_argument("--format", choices=("text", "json"), default="text")
+    optimise.add_argument("--no-progress", action="store_true")
+    alignment = add_command(analyses, "alignment", run_alignment,
+                            help="a self-aligned start-up of a scenario against the theoretical limits "
+                                 "(docs/alignment.md)")
+    alignment.add_argument("scenario", type=Path,
+                           help="scenario file (the default [alignment] plan is added if it has none)")
 
 
 def bias_value(text: str) -> tuple[float, str]:
