@@ -2,7 +2,7 @@
 
 import sys
 
-EXIT_INTERRUPTED = 130  # cli.common.EXIT_INTERRUPTED, before anything is imported
+EXIT_INTERRUPTED = 130  # cli.errors.EXIT_INTERRUPTED, before anything is imported
 
 try:
     from .cli import main

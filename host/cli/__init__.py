@@ -23,7 +23,8 @@ use), 130 interrupted, 141 stdout closed early.  Errors are one line:
 from __future__ import annotations
 
 from . import analyze, calibrate, experiment, hil, plot, replay, scenario, sil, sweep
-from .common import Parser, run_guarded
+from .arguments import Parser
+from .guard import run_guarded
 
 
 def version() -> str:

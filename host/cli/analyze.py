@@ -7,7 +7,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .common import EXIT_OK, CliError, add_command, json_text, load_scenario, number, progress_bar
+from .arguments import add_command, load_scenario, number
+from .errors import EXIT_OK, CliError
+from .outputs import json_text
+from .progress import progress_bar
 
 
 def _degrees_in(spec_name: str, what: str):

@@ -24,7 +24,10 @@ from dataclasses import replace
 from pathlib import Path
 
 from ..sim import paper_schemes
-from .common import EXIT_OK, CliError, add_command, load_scenario, number, prepare_outputs, progress_bar
+from .arguments import add_command, load_scenario, number
+from .errors import EXIT_OK, CliError
+from .outputs import prepare_outputs
+from .progress import progress_bar
 
 SEED = number(0, 2**63 - 1, "an integer in [0, 2^63 - 1]", integer=True)
 

@@ -10,7 +10,8 @@ import re
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
-from .common import EXIT_ENVIRONMENT, CliError, number
+from .arguments import number
+from .errors import EXIT_ENVIRONMENT, CliError
 
 if TYPE_CHECKING:
     from distributed import Client

@@ -8,17 +8,11 @@ import json
 import sys
 from pathlib import Path
 
+from .arguments import add_command, load_scenario, number
 from .cluster_options import add_cluster_options, check_cluster_options, open_cluster
-from .common import (
-    EXIT_CHECK_FAILED,
-    EXIT_OK,
-    CliError,
-    add_command,
-    load_scenario,
-    number,
-    prepare_outputs,
-    progress_bar,
-)
+from .errors import EXIT_CHECK_FAILED, EXIT_OK, CliError
+from .outputs import prepare_outputs
+from .progress import progress_bar
 
 STDOUT = Path("-")
 

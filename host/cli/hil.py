@@ -8,20 +8,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from .common import (
-    EXIT_CHECK_FAILED,
-    EXIT_ENVIRONMENT,
-    EXIT_INTERRUPTED,
-    EXIT_OK,
-    TABLE_FORMATS,
-    CliError,
-    add_command,
-    add_format_option,
-    load_scenario,
-    number,
-    prepare_outputs,
-    progress_bar,
-)
+from .arguments import TABLE_FORMATS, add_command, add_format_option, load_scenario, number
+from .errors import EXIT_CHECK_FAILED, EXIT_ENVIRONMENT, EXIT_INTERRUPTED, EXIT_OK, CliError
+from .outputs import prepare_outputs
+from .progress import progress_bar
 
 DEFAULT_GCS = "udp:127.0.0.1:14550"  # where MAVProxy (udpin) and QGroundControl (UDP autoconnect) listen
 

@@ -6,7 +6,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .common import EXIT_OK, CliError, add_command, prepare_outputs
+from .arguments import add_command
+from .errors import EXIT_OK, CliError
+from .outputs import prepare_outputs
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

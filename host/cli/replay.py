@@ -8,16 +8,10 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import (
-    EXIT_OK,
-    TABLE_FORMATS,
-    CliError,
-    add_command,
-    add_format_option,
-    load_scenario,
-    prepare_outputs,
-    progress_bar,
-)
+from .arguments import TABLE_FORMATS, add_command, add_format_option, load_scenario
+from .errors import EXIT_OK, CliError
+from .outputs import prepare_outputs
+from .progress import progress_bar
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

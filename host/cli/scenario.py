@@ -6,7 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from .common import EXIT_OK, EXIT_USAGE, CliError, add_command, load_scenario
+from .arguments import add_command, load_scenario
+from .errors import EXIT_OK, EXIT_USAGE, CliError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

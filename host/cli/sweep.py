@@ -11,8 +11,11 @@ import threading
 import time
 from pathlib import Path
 
+from .arguments import add_command, parse_duration
 from .cluster_options import add_cluster_options, check_cluster_options, open_cluster
-from .common import EXIT_CHECK_FAILED, EXIT_OK, CliError, add_command, parse_duration, prepare_outputs, progress_bar
+from .errors import EXIT_CHECK_FAILED, EXIT_OK, CliError
+from .outputs import prepare_outputs
+from .progress import progress_bar
 
 NS_PER_STEP_CORE = 170.0  # simulator + core per step on one core of the reference machine (make bench)
 

@@ -1,5 +1,5 @@
-"""The command line's contract (host/cli/common.py): bad input of every
-command gets the documented exit code and exactly one line on stderr,
+"""The command line's contract (host/cli/errors.py and guard.py): bad input
+of every command gets the documented exit code and exactly one line on stderr,
 `rins <command>: ...`, no traceback, and nothing written; Ctrl-C is one line
 and 130; a closed stdout is quiet.  Every case runs `python -m rins` as a
 user would, in a fresh folder (so a default output folder would show)."""
