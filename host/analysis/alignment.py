@@ -172,16 +172,17 @@ def alignment_only_scenario(s: sc.Scenario) -> sc.Scenario:
 
 
 def alignment_record(result):
-    """A self-aligned run: its alignment summary (trade units, for the
-    table), and the result cut to the free navigation from NAV on."""
+    """A self-aligned run: its alignment summary (SI, plain numbers: it
+    travels from a batch worker and into JSON; reports convert), and the
+    result cut to the free navigation from NAV on."""
     a = summarise_alignment(result)
     record = {
         "time_to_nav_s": a.time_to_nav_s,
-        "heading_error_arcsec": a.heading_error_rad / ARCSEC,
-        "heading_sigma_arcsec": a.heading_sigma_rad / ARCSEC,
-        "vehicle_heading_error_arcmin": a.vehicle_heading_error_rad / ARCMIN,
-        "tilt_error_arcsec": [x / ARCSEC for x in a.tilt_error_rad],
-        "tilt_sigma_arcsec": a.tilt_sigma_rad / ARCSEC,
+        "heading_error_rad": a.heading_error_rad,
+        "heading_sigma_rad": a.heading_sigma_rad,
+        "vehicle_heading_error_rad": a.vehicle_heading_error_rad,
+        "tilt_error_rad": [float(x) for x in a.tilt_error_rad],
+        "tilt_sigma_rad": a.tilt_sigma_rad,
     }
     keep = result.time_s >= a.time_to_nav_s  # NaN (never in NAV): nothing kept
     cut = replace(result, time_s=result.time_s[keep], position_error_enu_m=result.position_error_enu_m[keep],

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..io.table import write_table
 from ..io.vocabulary import ERROR_COLUMNS, SIL_RESOLUTION
-from ..sim.units import NMI, to_unit
+from ..sim.units import ARCMIN, ARCSEC, NMI, to_unit
 
 
 def write_series(path: Path, series: dict[str, np.ndarray], metadata: dict | None = None) -> None:
@@ -228,9 +228,10 @@ def _self_alignment_section(summary: list[dict]) -> list[str]:
     for e in entries:
         sa, a = e["self_aligned"], e["self_aligned"]["alignment"]
         rows.append([e["scheme"], " / ".join(_fmt(e[k]) for k in TABLE_KEYS), " / ".join(_fmt(sa[k]) for k in TABLE_KEYS),
-                     f"{a['heading_error_arcsec']:+.1f} ({a['heading_sigma_arcsec']:.1f})",
-                     f"{a['tilt_error_arcsec'][0]:+.3f} / {a['tilt_error_arcsec'][1]:+.3f} ({a['tilt_sigma_arcsec']:.3f})",
-                     f"{a['vehicle_heading_error_arcmin']:+.2f}"])
+                     f"{a['heading_error_rad'] / ARCSEC:+.1f} ({a['heading_sigma_rad'] / ARCSEC:.1f})",
+                     f"{a['tilt_error_rad'][0] / ARCSEC:+.3f} / {a['tilt_error_rad'][1] / ARCSEC:+.3f} "
+                     f"({a['tilt_sigma_rad'] / ARCSEC:.3f})",
+                     f"{a['vehicle_heading_error_rad'] / ARCMIN:+.2f}"])
     lines.append(markdown_table(
         ["scheme", "attitude given: dVe / dVn / dPe / dPn", "self-aligned: dVe / dVn / dPe / dPn",
          "heading error at NAV, arcsec (sigma)", "tilt E / N, arcsec (sigma)", "vehicle heading, arcmin"], rows))

@@ -8,6 +8,7 @@ import json
 import sys
 from pathlib import Path
 
+from ..sim.units import ARCSEC
 from .arguments import add_command, load_scenario, number
 from .cluster_options import add_cluster_options, check_cluster_options, open_cluster
 from .errors import EXIT_CHECK_FAILED, EXIT_OK, CliError
@@ -78,7 +79,8 @@ def run(args: argparse.Namespace) -> int:
         for e in summary:
             a = e["self_aligned"]
             print(f"{e['scheme']:26s} " + " ".join(f"{a[k]:8.2f}" for k in keys) + f" {a['heading_error_max_arcmin']:7.2f}'"
-                  f"   {a['alignment']['heading_error_arcsec']:+.1f} arcsec (sigma {a['alignment']['heading_sigma_arcsec']:.1f}), "
+                  f"   {a['alignment']['heading_error_rad'] / ARCSEC:+.1f} arcsec "
+                  f"(sigma {a['alignment']['heading_sigma_rad'] / ARCSEC:.1f}), "
                   f"NAV at {a['alignment']['time_to_nav_s'] / 60:.0f} min", file=table)
     print(f"(heading: max |heading error|, arcmin; {summary[0]['variant']}; every reading, the budget and Eq. 9 in {path})", file=table)
     print(f"report: {path}  ({exp.wall_s:.0f} s)", file=table)

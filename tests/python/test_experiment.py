@@ -81,7 +81,7 @@ def test_self_aligned_variant_beside_the_given_attitude(short_experiment):
         given = math.hypot(entry["dPe_max_nmi"], entry["dPn_max_nmi"])
         assert math.hypot(a["dPe_max_nmi"], a["dPn_max_nmi"]) < given, entry["scheme"]
         # the heading found is far inside the given run's 1 arcmin encoder error
-        assert abs(a["alignment"]["heading_error_arcsec"]) < 60.0
+        assert abs(a["alignment"]["heading_error_rad"]) < 60.0 * units.ARCSEC
     report = (out / "report.md").read_text()
     assert "## Self-aligned start-up" in report
     assert "self-aligned start-up" in stdout
