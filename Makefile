@@ -337,38 +337,16 @@ fuzz-smoke: fuzz-build
 # ------------------------------------------------------------------ lint
 
 # ruff and mypy read their settings from pyproject.toml, clang-format from
-# .clang-format; all three are pinned in requirements.txt.  The C files listed
-# here do not follow .clang-format yet (a formatting pass of their own, when
-# no branch is editing them); every other C file, a new one too, must.
-CLANG_FORMAT_PENDING := \
-  firmware/include/rins/rins_compensation.h \
-  firmware/include/rins/rins_earth.h \
-  firmware/include/rins/rins_ins.h \
-  firmware/include/rins/rins_nav.h \
-  firmware/src/app/fw_app_params.c \
-  firmware/src/app/fw_app_params_align.c \
-  firmware/src/app/fw_config.c \
-  firmware/src/core/rins_coarse.c \
-  firmware/src/core/rins_kf.c \
-  firmware/src/core/rins_libm.c \
-  firmware/src/core/rins_rotation.c \
-  firmware/src/core/rins_status.c \
-  firmware/src/platform/linux/main.c \
-  firmware/src/platform/linux/rins_can.h \
-  tests/c/test_align.c \
-  tests/c/test_can_codec.c \
-  tests/c/test_can_link_udp.c \
-  tests/c/test_compensation.c \
-  tests/c/test_support.h \
-  tools/dbc_roundtrip.c
+# .clang-format; all three are pinned in requirements.txt.  Every C file, a
+# new one too, must follow .clang-format.
 C_SOURCES := $(sort $(wildcard firmware/include/*/*.h firmware/src/*/*.[ch] firmware/src/platform/*/*.[ch] \
                      tests/c/*.[ch] tests/fuzz/*.[ch] tools/*.[ch]))
 
 lint: $(VENV)/.stamp
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/mypy
-	$(VENV)/bin/clang-format --dry-run --Werror $(filter-out $(CLANG_FORMAT_PENDING),$(C_SOURCES))
-	@echo "lint: ok (clang-format: $(words $(filter-out $(CLANG_FORMAT_PENDING),$(C_SOURCES))) files checked, $(words $(CLANG_FORMAT_PENDING)) pending)"
+	$(VENV)/bin/clang-format --dry-run --Werror $(C_SOURCES)
+	@echo "lint: ok (clang-format: $(words $(C_SOURCES)) files checked)"
 
 # ---------------------------------------------------------------- targets
 

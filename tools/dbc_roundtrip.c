@@ -29,7 +29,11 @@
 
 #include "rins_can_db.h"
 
-enum kind { KIND_UNSIGNED, KIND_SIGNED, KIND_FLOAT };
+enum kind {
+    KIND_UNSIGNED,
+    KIND_SIGNED,
+    KIND_FLOAT
+};
 
 struct field {
     const char *name;
@@ -60,38 +64,38 @@ union any_message {
 };
 
 /* Type-correct wrappers around the generated pack/unpack functions. */
-#define WRAP(msg)                                                                   \
-    static int pack_##msg(uint8_t *dst, const void *src, size_t size)               \
-    {                                                                               \
+#define WRAP(msg)                                                                              \
+    static int pack_##msg(uint8_t *dst, const void *src, size_t size)                          \
+    {                                                                                          \
         return rins_can_db_##msg##_pack(dst, (const struct rins_can_db_##msg##_t *)src, size); \
-    }                                                                               \
-    static int unpack_##msg(void *dst, const uint8_t *src, size_t size)             \
-    {                                                                               \
-        return rins_can_db_##msg##_unpack((struct rins_can_db_##msg##_t *)dst, src, size); \
+    }                                                                                          \
+    static int unpack_##msg(void *dst, const uint8_t *src, size_t size)                        \
+    {                                                                                          \
+        return rins_can_db_##msg##_unpack((struct rins_can_db_##msg##_t *)dst, src, size);     \
     }
 
 /* Signedness of a struct member, from the value of its all-ones bit pattern:
  * NaN for a float, negative for a signed integer, positive for an unsigned one. */
-#define PROBE(msg, member)                                                          \
-    static enum kind probe_##msg##_##member(void)                                   \
-    {                                                                               \
-        struct rins_can_db_##msg##_t s;                                             \
-        double v;                                                                   \
-        memset(&s, 0xff, sizeof s);                                                 \
-        v = (double)s.member;                                                       \
-        if (v != v) {                                                               \
-            return KIND_FLOAT;                                                      \
-        }                                                                           \
-        return v < 0.0 ? KIND_SIGNED : KIND_UNSIGNED;                               \
+#define PROBE(msg, member)                            \
+    static enum kind probe_##msg##_##member(void)     \
+    {                                                 \
+        struct rins_can_db_##msg##_t s;               \
+        double v;                                     \
+        memset(&s, 0xff, sizeof s);                   \
+        v = (double)s.member;                         \
+        if (v != v) {                                 \
+            return KIND_FLOAT;                        \
+        }                                             \
+        return v < 0.0 ? KIND_SIGNED : KIND_UNSIGNED; \
     }
 
-#define FIELD(msg, member)                                                          \
-    { #member, offsetof(struct rins_can_db_##msg##_t, member),                      \
-      sizeof(((struct rins_can_db_##msg##_t *)0)->member), probe_##msg##_##member }
+#define FIELD(msg, member)                                    \
+    {#member, offsetof(struct rins_can_db_##msg##_t, member), \
+     sizeof(((struct rins_can_db_##msg##_t *)0)->member), probe_##msg##_##member}
 
-#define MESSAGE(msg, NAME, fields)                                                  \
-    { RINS_CAN_DB_##NAME##_NAME, RINS_CAN_DB_##NAME##_LENGTH, pack_##msg, unpack_##msg, \
-      fields, sizeof(fields) / sizeof(fields[0]) }
+#define MESSAGE(msg, NAME, fields)                                                     \
+    {RINS_CAN_DB_##NAME##_NAME, RINS_CAN_DB_##NAME##_LENGTH, pack_##msg, unpack_##msg, \
+     fields, sizeof(fields) / sizeof(fields[0])}
 
 WRAP(host_control)
 PROBE(host_control, command)
@@ -283,20 +287,49 @@ static int set_field(unsigned char *base, const struct field *f, const char *tex
             return -1;
         }
         switch (f->size) {
-        case 1u: lo = INT8_MIN; hi = INT8_MAX; break;
-        case 2u: lo = INT16_MIN; hi = INT16_MAX; break;
-        case 4u: lo = INT32_MIN; hi = INT32_MAX; break;
-        case 8u: lo = INT64_MIN; hi = INT64_MAX; break;
-        default: return -1;
+        case 1u:
+            lo = INT8_MIN;
+            hi = INT8_MAX;
+            break;
+        case 2u:
+            lo = INT16_MIN;
+            hi = INT16_MAX;
+            break;
+        case 4u:
+            lo = INT32_MIN;
+            hi = INT32_MAX;
+            break;
+        case 8u:
+            lo = INT64_MIN;
+            hi = INT64_MAX;
+            break;
+        default:
+            return -1;
         }
         if (v < lo || v > hi) {
             return -1;
         }
         switch (f->size) {
-        case 1u: { int8_t x = (int8_t)v; memcpy(p, &x, sizeof x); break; }
-        case 2u: { int16_t x = (int16_t)v; memcpy(p, &x, sizeof x); break; }
-        case 4u: { int32_t x = (int32_t)v; memcpy(p, &x, sizeof x); break; }
-        default: { int64_t x = (int64_t)v; memcpy(p, &x, sizeof x); break; }
+        case 1u: {
+            int8_t x = (int8_t)v;
+            memcpy(p, &x, sizeof x);
+            break;
+        }
+        case 2u: {
+            int16_t x = (int16_t)v;
+            memcpy(p, &x, sizeof x);
+            break;
+        }
+        case 4u: {
+            int32_t x = (int32_t)v;
+            memcpy(p, &x, sizeof x);
+            break;
+        }
+        default: {
+            int64_t x = (int64_t)v;
+            memcpy(p, &x, sizeof x);
+            break;
+        }
         }
         return 0;
     }
@@ -311,20 +344,45 @@ static int set_field(unsigned char *base, const struct field *f, const char *tex
             return -1;
         }
         switch (f->size) {
-        case 1u: hi = UINT8_MAX; break;
-        case 2u: hi = UINT16_MAX; break;
-        case 4u: hi = UINT32_MAX; break;
-        case 8u: hi = UINT64_MAX; break;
-        default: return -1;
+        case 1u:
+            hi = UINT8_MAX;
+            break;
+        case 2u:
+            hi = UINT16_MAX;
+            break;
+        case 4u:
+            hi = UINT32_MAX;
+            break;
+        case 8u:
+            hi = UINT64_MAX;
+            break;
+        default:
+            return -1;
         }
         if (v > hi) {
             return -1;
         }
         switch (f->size) {
-        case 1u: { uint8_t x = (uint8_t)v; memcpy(p, &x, sizeof x); break; }
-        case 2u: { uint16_t x = (uint16_t)v; memcpy(p, &x, sizeof x); break; }
-        case 4u: { uint32_t x = (uint32_t)v; memcpy(p, &x, sizeof x); break; }
-        default: { uint64_t x = (uint64_t)v; memcpy(p, &x, sizeof x); break; }
+        case 1u: {
+            uint8_t x = (uint8_t)v;
+            memcpy(p, &x, sizeof x);
+            break;
+        }
+        case 2u: {
+            uint16_t x = (uint16_t)v;
+            memcpy(p, &x, sizeof x);
+            break;
+        }
+        case 4u: {
+            uint32_t x = (uint32_t)v;
+            memcpy(p, &x, sizeof x);
+            break;
+        }
+        default: {
+            uint64_t x = (uint64_t)v;
+            memcpy(p, &x, sizeof x);
+            break;
+        }
         }
         return 0;
     }
@@ -348,10 +406,30 @@ static void print_field(const unsigned char *base, const struct field *f)
     case KIND_SIGNED: {
         int64_t v;
         switch (f->size) {
-        case 1u: { int8_t x; memcpy(&x, p, sizeof x); v = x; break; }
-        case 2u: { int16_t x; memcpy(&x, p, sizeof x); v = x; break; }
-        case 4u: { int32_t x; memcpy(&x, p, sizeof x); v = x; break; }
-        default: { int64_t x; memcpy(&x, p, sizeof x); v = x; break; }
+        case 1u: {
+            int8_t x;
+            memcpy(&x, p, sizeof x);
+            v = x;
+            break;
+        }
+        case 2u: {
+            int16_t x;
+            memcpy(&x, p, sizeof x);
+            v = x;
+            break;
+        }
+        case 4u: {
+            int32_t x;
+            memcpy(&x, p, sizeof x);
+            v = x;
+            break;
+        }
+        default: {
+            int64_t x;
+            memcpy(&x, p, sizeof x);
+            v = x;
+            break;
+        }
         }
         printf("%" PRId64, v);
         break;
@@ -359,10 +437,30 @@ static void print_field(const unsigned char *base, const struct field *f)
     case KIND_UNSIGNED: {
         uint64_t v;
         switch (f->size) {
-        case 1u: { uint8_t x; memcpy(&x, p, sizeof x); v = x; break; }
-        case 2u: { uint16_t x; memcpy(&x, p, sizeof x); v = x; break; }
-        case 4u: { uint32_t x; memcpy(&x, p, sizeof x); v = x; break; }
-        default: { uint64_t x; memcpy(&x, p, sizeof x); v = x; break; }
+        case 1u: {
+            uint8_t x;
+            memcpy(&x, p, sizeof x);
+            v = x;
+            break;
+        }
+        case 2u: {
+            uint16_t x;
+            memcpy(&x, p, sizeof x);
+            v = x;
+            break;
+        }
+        case 4u: {
+            uint32_t x;
+            memcpy(&x, p, sizeof x);
+            v = x;
+            break;
+        }
+        default: {
+            uint64_t x;
+            memcpy(&x, p, sizeof x);
+            v = x;
+            break;
+        }
         }
         printf("%" PRIu64, v);
         break;

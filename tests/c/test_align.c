@@ -532,7 +532,8 @@ static void test_covariance_stays_symmetric_positive_definite_for_24_hours(void 
         }
     }
     print_message("24 h of covariance: symmetric and positive definite at every hour, smallest relative pivot %.3g; "
-                  "heading sigma %.3g arcsec\n", worst, rins_kf_sigma(&kf, RINS_KF_ATTITUDE + 2) / ARCSEC);
+                  "heading sigma %.3g arcsec\n",
+                  worst, rins_kf_sigma(&kf, RINS_KF_ATTITUDE + 2) / ARCSEC);
     assert_int_equal(hours, 24);
 }
 

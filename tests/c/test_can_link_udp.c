@@ -134,11 +134,27 @@ static double elapsed_ms(const struct timespec *since)
 static void test_open_rejects_bad_specs(void **state)
 {
     static const char *const bad[] = {
-        "", "tcp:127.0.0.1:0:1", "udp:", "udp:127.0.0.1", "udp:127.0.0.1:0", "udp:127.0.0.1::1",
-        "udp:127.0.0.1:0:", "udp:127.0.0.1:x:1", "udp:127.0.0.1:70000:1", "udp:127.0.0.1:-1:1",
-        "udp:127.0.0.1:0:123456", "udp::0:1", "udp:localhost:0:1", "udp:127.0.0.1.1:0:1",
-        "udp:0.0.0.0:0:1", "udp-any:0.0.0.0:0:1", "udp-any:255.255.255.255:0:1", "udp-any:224.0.0.1:0:1",
-        "socketcan:", "socketcan:an_interface_name_too_long", "UDP:127.0.0.1:0:1",
+        "",
+        "tcp:127.0.0.1:0:1",
+        "udp:",
+        "udp:127.0.0.1",
+        "udp:127.0.0.1:0",
+        "udp:127.0.0.1::1",
+        "udp:127.0.0.1:0:",
+        "udp:127.0.0.1:x:1",
+        "udp:127.0.0.1:70000:1",
+        "udp:127.0.0.1:-1:1",
+        "udp:127.0.0.1:0:123456",
+        "udp::0:1",
+        "udp:localhost:0:1",
+        "udp:127.0.0.1.1:0:1",
+        "udp:0.0.0.0:0:1",
+        "udp-any:0.0.0.0:0:1",
+        "udp-any:255.255.255.255:0:1",
+        "udp-any:224.0.0.1:0:1",
+        "socketcan:",
+        "socketcan:an_interface_name_too_long",
+        "UDP:127.0.0.1:0:1",
     };
     rins_can_link_t link;
     rins_can_frame_t f = classic_frame(1u, 0u);
@@ -346,8 +362,7 @@ static void test_udp_malformed_from_peer_is_skipped(void **state)
     static const uint8_t bad_len_seq6[] = {
         0x02, 0x00, 0x06, 0x00, 0x02,
         0x00, 0x00, 0x00, 0x09, 0x00,
-        0x00, 0x00, 0x01, 0x23, 0x09, 1, 2, 3, 4, 5, 6, 7, 8, 9,
-    };
+        0x00, 0x00, 0x01, 0x23, 0x09, 1, 2, 3, 4, 5, 6, 7, 8, 9};
     static const uint8_t good_seq7[] = {0x02, 0x00, 0x07, 0x00, 0x01, 0x00, 0x00, 0x00, 0x02, 0x01, 0x02};
     static const uint8_t bad_version[] = {0x01, 0x00, 0x08, 0x00, 0x01, 0x00, 0x00, 0x00, 0x03, 0x00};
     static const uint8_t bad_op_code[] = {0x02, 0x05, 0x08, 0x00, 0x00};
@@ -360,8 +375,7 @@ static void test_udp_malformed_from_peer_is_skipped(void **state)
     static const uint8_t rtr_and_data_seq0[] = {
         0x02, 0x00, 0x00, 0x00, 0x02,
         0x40, 0x00, 0x07, 0xff, 0x05,
-        0x00, 0x00, 0x00, 0x05, 0x01, 0x05,
-    };
+        0x00, 0x00, 0x00, 0x05, 0x01, 0x05};
     uint8_t oversized[1600];
     rins_can_link_t a;
     rins_can_link_t b;

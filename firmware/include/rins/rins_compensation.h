@@ -49,7 +49,10 @@ extern "C" {
 #endif
 
 /** Which sensor triad a configuration belongs to (selects the error codes). */
-typedef enum { RINS_TRIAD_GYRO = 0, RINS_TRIAD_ACCEL = 1 } rins_triad_id_t;
+typedef enum {
+    RINS_TRIAD_GYRO = 0,
+    RINS_TRIAD_ACCEL = 1
+} rins_triad_id_t;
 
 /** Which measurement model the sensors follow (see the file comment). */
 typedef enum {

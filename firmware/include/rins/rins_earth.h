@@ -123,7 +123,6 @@ static inline void rins_earth_update_sincos(rins_earth_t *earth, double s, doubl
     earth->gravity_n = rins_vec3(0.0, 0.0, -rins_earth_normal_gravity_from(s2, inv_sqrt_w, height_m));
 }
 
-
 #ifdef __cplusplus
 }
 #endif

@@ -54,12 +54,22 @@
 extern "C" {
 #endif
 
-typedef enum { RINS_STARTUP_GIVEN_ATTITUDE = 0, RINS_STARTUP_SELF_ALIGN = 1 } rins_startup_mode_t;
+typedef enum {
+    RINS_STARTUP_GIVEN_ATTITUDE = 0,
+    RINS_STARTUP_SELF_ALIGN = 1
+} rins_startup_mode_t;
 
 /** What follows the alignment. */
-typedef enum { RINS_AFTER_ALIGN_FREE_INERTIAL = 0, RINS_AFTER_ALIGN_DAMPED = 1 } rins_after_align_t;
+typedef enum {
+    RINS_AFTER_ALIGN_FREE_INERTIAL = 0,
+    RINS_AFTER_ALIGN_DAMPED = 1
+} rins_after_align_t;
 
-typedef enum { RINS_PHASE_COARSE = 0, RINS_PHASE_FINE = 1, RINS_PHASE_NAV = 2 } rins_ins_phase_t;
+typedef enum {
+    RINS_PHASE_COARSE = 0,
+    RINS_PHASE_FINE = 1,
+    RINS_PHASE_NAV = 2
+} rins_ins_phase_t;
 
 /** Bits of rins_alignment_plan_t.measurements. */
 #define RINS_ALIGN_MEASURE_VELOCITY 1u      /**< zero velocity (ZUPT): a stationary base */

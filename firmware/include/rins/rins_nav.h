@@ -41,7 +41,10 @@ extern "C" {
 
 /** Vertical channel.  A ship at sea holds a reference height (the vertical
  *  channel of a pure INS is unstable); FREE integrates it. */
-typedef enum { RINS_VERTICAL_HOLD = 0, RINS_VERTICAL_FREE = 1 } rins_vertical_mode_t;
+typedef enum {
+    RINS_VERTICAL_HOLD = 0,
+    RINS_VERTICAL_FREE = 1
+} rins_vertical_mode_t;
 
 /** Health bits of rins_solution_t.health. */
 #define RINS_HEALTH_IMU_SAMPLE_REJECTED 0x01u /**< the last IMU sample was not finite or out of range */

@@ -35,8 +35,15 @@ typedef enum {
 } param_id_t;
 
 static const char *const param_names[P_COUNT] = {
-    "ROT_SCHEME", "ROT_RATE_DPS", "ROT_TURNS", "ROT_DWELL_S", "TEL_ATT_HZ",
-    "TEL_POS_HZ", "TEL_IMU_HZ", "TEL_TT_HZ", "TEL_SYS_HZ",
+    "ROT_SCHEME",
+    "ROT_RATE_DPS",
+    "ROT_TURNS",
+    "ROT_DWELL_S",
+    "TEL_ATT_HZ",
+    "TEL_POS_HZ",
+    "TEL_IMU_HZ",
+    "TEL_TT_HZ",
+    "TEL_SYS_HZ",
 };
 
 /* The telemetry rate a TEL_* parameter stands for. */
@@ -106,8 +113,7 @@ int fw_app_param_get(const fw_app_t *app, uint16_t index, char name[FW_PARAM_NAM
     case P_TEL_POS_HZ:
     case P_TEL_IMU_HZ:
     case P_TEL_TT_HZ:
-    case P_TEL_SYS_HZ:
-    {
+    case P_TEL_SYS_HZ: {
         fw_telemetry_config_t rates = c->telemetry;
         *value = (float)*telemetry_rate(&rates, (param_id_t)index);
         break;

@@ -56,8 +56,7 @@ static const char *const names[A_COUNT] = {
     "CAL_G_B1_DPH", "CAL_G_B2_DPH", "CAL_G_B3_DPH",
     "CAL_A_FORM",
     "CAL_A_K11", "CAL_A_K12", "CAL_A_K13", "CAL_A_K21", "CAL_A_K22", "CAL_A_K23", "CAL_A_K31", "CAL_A_K32", "CAL_A_K33",
-    "CAL_A_B1_MGAL", "CAL_A_B2_MGAL", "CAL_A_B3_MGAL",
-};
+    "CAL_A_B1_MGAL", "CAL_A_B2_MGAL", "CAL_A_B3_MGAL"};
 
 #define ARCMIN_PER_RAD (FW_DEG_PER_RAD * 60.0)
 

@@ -14,7 +14,6 @@
 
 #include "fw_reorder.h"
 
-
 void fw_config_default(fw_config_t *config)
 {
     rins_ins_config_t ins;
@@ -141,8 +140,9 @@ static int set_doubles(const char *key, const char *value, double *dst, int coun
     if (count == 1) {
         return fail(error, size, key, "expected one number");
     }
-    return fail(error, size, key, allow_broadcast ? "expected one number or a comma-separated list of them, one per axis"
-                                                  : "expected a comma-separated list of numbers");
+    return fail(error, size, key,
+                allow_broadcast ? "expected one number or a comma-separated list of them, one per axis"
+                                : "expected a comma-separated list of numbers");
 }
 
 static int set_u32(const char *key, const char *value, uint32_t *dst, uint32_t lo, uint32_t hi, char *error, size_t size)
@@ -225,8 +225,10 @@ static int set_triad(rins_triad_config_t *t, const char *field, const char *key,
     if (strcmp(field, "form") == 0) {
         static const char *const forms[] = {"angles", "matrix"}; /* rins_calibration_form_t order */
         int form;
-        if (choose(key, value, forms, 2, &form, "expected 'angles' (alpha/beta, scale factor, misalignment) or "
-                                                "'matrix' (measurement_matrix)", error, size) != 0) {
+        if (choose(key, value, forms, 2, &form,
+                   "expected 'angles' (alpha/beta, scale factor, misalignment) or "
+                   "'matrix' (measurement_matrix)",
+                   error, size) != 0) {
             return -1;
         }
         t->form = (rins_calibration_form_t)form;
@@ -356,8 +358,9 @@ static int set_alignment(rins_alignment_plan_t *p, const char *field, const char
     if (strcmp(field, "after") == 0) {
         static const char *const afters[] = {"free", "damped"}; /* rins_after_align_t order */
         int after;
-        if (choose(key, value, afters, 2, &after, "expected 'free' (free inertial) or 'damped' (the filter keeps "
-                                                  "running)", error, size) != 0) {
+        if (choose(key, value, afters, 2, &after,
+                   "expected 'free' (free inertial) or 'damped' (the filter keeps running)",
+                   error, size) != 0) {
             return -1;
         }
         p->after = (rins_after_align_t)after;
@@ -391,8 +394,10 @@ int fw_config_set(fw_config_t *config, const char *key, const char *value, char 
     if (strcmp(key, "startup") == 0) {
         static const char *const modes[] = {"given", "self-align"}; /* rins_startup_mode_t order */
         int mode;
-        if (choose(key, value, modes, 2, &mode, "expected 'given' (attitude from roll_rad, pitch_rad, yaw_rad) or "
-                                                "'self-align' (alignment.* plan)", error, size) != 0) {
+        if (choose(key, value, modes, 2, &mode,
+                   "expected 'given' (attitude from roll_rad, pitch_rad, yaw_rad) or "
+                   "'self-align' (alignment.* plan)",
+                   error, size) != 0) {
             return -1;
         }
         config->startup = (rins_startup_mode_t)mode;

@@ -198,7 +198,7 @@ int rins_attitude_from_vector_pairs(const rins_mat3_t *b_matrix, rins_quat_t *q_
     /* Horn (1987), closed-form absolute orientation: with S_ab = sum source_a
      * target_b (= B^T), the unit quaternion of the best rotation is the
      * eigenvector of the largest eigenvalue of N below. */
-    const double(*bm)[3] = b_matrix->m;
+    const double (*bm)[3] = b_matrix->m;
     const double sxx = bm[0][0], sxy = bm[1][0], sxz = bm[2][0];
     const double syx = bm[0][1], syy = bm[1][1], syz = bm[2][1];
     const double szx = bm[0][2], szy = bm[1][2], szz = bm[2][2];

@@ -265,7 +265,7 @@ void rins_kf_predict(rins_kf_t *kf, const rins_earth_t *earth)
         return;
     }
     transition_matrix(kf, earth, phi);
-    sparse_from((const double(*)[N])phi, 0.0, 1.0, &rows);
+    sparse_from((const double (*)[N])phi, 0.0, 1.0, &rows);
 
     /* x <- Phi x;  tmp = Phi P */
     for (i = 0; i < N; ++i) {
@@ -297,7 +297,7 @@ void rins_kf_predict(rins_kf_t *kf, const rins_earth_t *earth)
 
     /* Q_d = Q_c d + (F Q_c + Q_c F^T) d^2/2 + F Q_c F^T d^3/3 with F = (Phi - I)/d
      * the interval's mean system matrix.  tmp <- G = F Q_c (Q_c block diagonal). */
-    sparse_from((const double(*)[N])phi, 1.0, 1.0 / d, &rows);
+    sparse_from((const double (*)[N])phi, 1.0, 1.0 / d, &rows);
     noise_density(kf, q_blocks);
     for (i = 0; i < N; ++i) {
         for (j = 0; j < N; ++j) {

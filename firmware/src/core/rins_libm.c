@@ -83,8 +83,7 @@ static const uint32_t two_over_pi_bits[40] = {
     0x3991d639u, 0x835339f4u, 0x9c845f8bu, 0xbdf9283bu, 0x1ff897ffu, 0xde05980fu,
     0xef2f118bu, 0x5a0a6d1fu, 0x6d367ecfu, 0x27cb09b7u, 0x4f463f66u, 0x9e5fea2du,
     0x7527bac7u, 0xebe5f17bu, 0x3d0739f7u, 0x8a5292eau, 0x6bfb5fb1u, 0x1f8d5d08u,
-    0x56033046u, 0xfc7b6babu,
-};
+    0x56033046u, 0xfc7b6babu};
 /* ---- end of generated constants ---- */
 
 #define PIO4 0x1.921fb54442d18p-1 /* the double nearest pi/4 */

@@ -141,7 +141,8 @@ int rins_rotation_update(rins_rotation_t *rotation, double time_s, double encode
             r->travelled_rad += rins_wrap_pi(encoder_angle_rad - r->last_encoder_rad);
         }
         r->rest_steps = (r->moving && fabs(r->travelled_rad - r->move_target_rad) < MOVE_TOLERANCE_RAD)
-                            ? r->rest_steps + 1u : 0u;
+                            ? r->rest_steps + 1u
+                            : 0u;
         r->last_encoder_rad = encoder_angle_rad;
         r->have_encoder = 1;
     }

@@ -13,8 +13,9 @@
 #define RINS_NUMBER_WORDS(x) RINS_WORDS(x)
 #define CONDITION_WORDS "condition number kappa_2 <= " RINS_NUMBER_WORDS(RINS_INSTALLATION_CONDITION_LIMIT)
 #define FORM_WORDS "0 (angles: alpha/beta + scale factor + misalignment) or 1 (full measurement matrix)"
-#define MATRIX_WORDS "finite entries in [-" RINS_NUMBER_WORDS(RINS_CALIBRATION_MATRIX_ENTRY_LIMIT) ", " \
-    RINS_NUMBER_WORDS(RINS_CALIBRATION_MATRIX_ENTRY_LIMIT) "], row = sensor axis, column = s axis"
+#define MATRIX_ENTRY_LIMIT_WORDS RINS_NUMBER_WORDS(RINS_CALIBRATION_MATRIX_ENTRY_LIMIT)
+#define MATRIX_RANGE_WORDS "[-" MATRIX_ENTRY_LIMIT_WORDS ", " MATRIX_ENTRY_LIMIT_WORDS "]"
+#define MATRIX_WORDS "finite entries in " MATRIX_RANGE_WORDS ", row = sensor axis, column = s axis"
 #define MATRIX_CONDITION_WORDS CONDITION_WORDS " (a calibrated matrix must be well conditioned)"
 
 typedef struct {

@@ -107,8 +107,10 @@ static int load_key(const char *path, uint8_t key[FW_MAVLINK_KEY_LEN])
     n = fread(text, 1u, sizeof text, f);
     (void)fclose(f);
     if (n == sizeof text || fw_mavlink_key_from_text(text, n, key) < 0) {
-        fprintf(stderr, "rins-fw: --mavlink-key %s: not a key (expected 64 hex digits, or a passphrase: one word of "
-                        "printable ASCII, 1 to 255 characters)\n", path);
+        fprintf(stderr,
+                "rins-fw: --mavlink-key %s: not a key (expected 64 hex digits, or a passphrase: one word of "
+                "printable ASCII, 1 to 255 characters)\n",
+                path);
         return -1;
     }
     return 0;

@@ -132,7 +132,11 @@ typedef struct {
     uint64_t rx_foreign;
 } rins_can_stats_t;
 
-typedef enum { RINS_CAN_KIND_NONE = 0, RINS_CAN_KIND_UDP = 1, RINS_CAN_KIND_SOCKETCAN = 2 } rins_can_kind_t;
+typedef enum {
+    RINS_CAN_KIND_NONE = 0,
+    RINS_CAN_KIND_UDP = 1,
+    RINS_CAN_KIND_SOCKETCAN = 2
+} rins_can_kind_t;
 
 /** Incremental reader over one cannelloni datagram (see the codec below). */
 typedef struct {
