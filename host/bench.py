@@ -397,11 +397,8 @@ def bench_hil_mcu() -> None:
 
 
 def bench_hil_proxy() -> None:
-    sys.path.insert(0, str(REPO / "tests" / "python"))
-    # (a test-support module, found on the sys.path entry above at run time: not part of the package mypy checks)
-    from proxy_support import firmware_behind_proxy  # type: ignore[import-not-found]
-
     from .link.hil import HilOptions, run_hil
+    from .link.proxied_firmware import firmware_behind_proxy
 
     s = paper_scenario(600.0, all_errors=False)
     with tempfile.TemporaryDirectory() as tmp, \
@@ -414,9 +411,7 @@ def bench_hil_proxy() -> None:
 
 
 def bench_hil_rss() -> None:
-    sys.path.insert(0, str(REPO / "tests" / "python"))
-    # (a test-support module, found on the sys.path entry above at run time: not part of the package mypy checks)
-    from memory_support import growth_mb_per_h, hil_memory  # type: ignore[import-not-found]
+    from .analysis.hil_memory import growth_mb_per_h, hil_memory
 
     with tempfile.TemporaryDirectory() as tmp:
         v = hil_memory(3.0, Path(tmp) / "out")

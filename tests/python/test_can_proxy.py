@@ -8,15 +8,18 @@ from __future__ import annotations
 
 import re
 import subprocess
+from pathlib import Path
 
 import can
 import pytest
-from proxy_support import REPO, firmware_behind_proxy
 from test_hil import assert_bit_identical_to_sil
 
 from rins.link.can_proxy import MODES, CannelloniBuffer, mode_named
 from rins.link.hil import HilOptions, run_hil
 from rins.link.hil.config import REORDER_CAPACITY
+from rins.link.proxied_firmware import firmware_behind_proxy
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module", autouse=True)

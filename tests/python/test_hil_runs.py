@@ -13,8 +13,8 @@ from pathlib import Path
 
 import can
 import pytest
-from memory_support import growth_mb_per_h, hil_memory
 
+from rins.analysis.hil_memory import growth_mb_per_h, hil_memory
 from rins.link.hil.bus import free_udp_port
 
 REPO = Path(__file__).resolve().parents[2]

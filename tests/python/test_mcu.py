@@ -85,7 +85,9 @@ def test_ten_minutes_on_the_mcu_lose_nothing_and_equal_sil_to_the_bit(ten_minute
     uart = board["uart"]
     assert uart["can_rx_dropped"] == 0 and uart["can_rx_hw_overruns"] == 0
     assert uart["can_rx_high_water"] < uart["can_rx_capacity"]
-    assert board["slcan"]["frames_in"] == 2 * s.n_steps + 2  # encoder and IMU per sample, HOST_CONTROL start and end
+    # encoder and IMU per sample, HOST_CONTROL start and end, and one HOST_CONTROL for each acknowledgement the
+    # host asked for again (after ack_retry_s without progress, as the protocol allows: a loaded machine)
+    assert board["slcan"]["frames_in"] == 2 * s.n_steps + 2 + r.host["ack_requests"]
     assert r.telemetry_lost == 0 and board["uart"]["mavlink_chunks_dropped"] == 0
     assert len(r.stream.of_type("ATTITUDE")) == len(r.stream.of_type("GLOBAL_POSITION_INT")) == 6000
     assert assert_stream_equals_sil(r.stream, ten_minute_sil.by_time) == 4 * 6000

@@ -2,7 +2,7 @@
 H h --speed 0 --out DIR`), measured from outside: the resident set of the
 whole process tree (the CLI, its telemetry recorder, the firmware) sampled
 as the run goes, against the simulated time its navigation table has reached, and
-each process's own peak (VmHWM).  Used by the 6 h test and `make bench`."""
+each process's own peak (VmHWM).  Used by the 6 h test (tests/python/test_hil_runs.py) and `make bench`."""
 
 from __future__ import annotations
 

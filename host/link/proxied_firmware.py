@@ -2,7 +2,8 @@
 own, as a real bridge is: build/rins-fw started here on UDP, the proxy
 between it and the host, the host attached (rins hil --attach's device);
 the proxy's counts (what it added, what it put on the wire in which order)
-read from its last line when it stops."""
+read from its last line when it stops.  Used by tests/python/test_can_proxy.py
+and `make bench`."""
 
 from __future__ import annotations
 
@@ -11,15 +12,15 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
-from rins.link.hil import AttachedDevice
-from rins.link.hil.bus import free_udp_port
-from rins.link.hil.run import HilRun
-
-REPO = Path(__file__).resolve().parents[2]
-FW = REPO / "build" / "rins-fw"
+from ..sim.scenario import Scenario
+from .hil import AttachedDevice
+from .hil.bus import free_udp_port
+from .hil.run import FIRMWARE, HilRun
 
 
 class ProxyProcess:
@@ -28,10 +29,14 @@ class ProxyProcess:
             [sys.executable, "-m", "rins.link.can_proxy", "--mode", mode, "--host", f"127.0.0.1:{host_port}",
              "--listen", f"127.0.0.1:{listen_port}", "--device", f"udp:127.0.0.1:{fw_port}:{device_port}"],
             stderr=subprocess.PIPE, text=True)
-        self._stats: dict | None = None
-        assert "can_proxy:" in self.process.stderr.readline()  # it is listening
+        self._stats: dict[str, Any] | None = None
+        assert self.process.stderr is not None  # a pipe (stderr=PIPE)
+        first = self.process.stderr.readline()
+        if "can_proxy:" not in first:  # its first line says it is listening
+            self.process.kill()
+            raise RuntimeError(f"rins.link.can_proxy did not start: {first.strip() or self.process.wait()}")
 
-    def stop(self) -> dict:
+    def stop(self) -> dict[str, Any]:
         if self._stats is None:
             self.process.send_signal(signal.SIGTERM)
             err = self.process.communicate(timeout=30)[1]
@@ -41,14 +46,15 @@ class ProxyProcess:
 
 
 @contextmanager
-def firmware_behind_proxy(scenario, mode_name: str, tmp_path: Path, window: int = 128):
+def firmware_behind_proxy(scenario: Scenario, mode_name: str, tmp_path: Path,
+                          window: int = 128) -> Iterator[tuple[AttachedDevice, int, ProxyProcess]]:
     """Yields (device, mavlink_port, proxy); proxy.stop() gives its counts
     (called on leaving, too)."""
     conf = tmp_path / f"rins-fw-{mode_name}.conf"
     conf.write_text(HilRun.config_text_for(scenario, window=window))
     fw_port, device_port, host_port, listen_port, mavlink_port = (free_udp_port() for _ in range(5))
     proxy = ProxyProcess(mode_name, host_port, listen_port, fw_port, device_port)
-    fw = subprocess.Popen([str(FW), "--config", str(conf), "--can", f"udp:127.0.0.1:{fw_port}:{device_port}",
+    fw = subprocess.Popen([str(FIRMWARE), "--config", str(conf), "--can", f"udp:127.0.0.1:{fw_port}:{device_port}",
                            "--mavlink", f"udp:127.0.0.1:{mavlink_port}", "--quiet"],
                           stderr=subprocess.PIPE, text=True)
     try:
