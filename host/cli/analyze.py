@@ -12,7 +12,7 @@ from .common import EXIT_OK, CliError, add_command, json_text, load_scenario, nu
 
 def _degrees_in(spec_name: str, what: str):
     """An argparse type: an angle in degrees within the range of a scenario
-    key's spec (host/sim/scenario.py, imported when an angle is given)."""
+    key's spec (host/sim/scenario/schema.py, imported when an angle is given)."""
 
     def convert(text: str) -> float:
         from ..sim import scenario as sc
