@@ -447,7 +447,8 @@ class Navigator(_CoreInstance):
                                       output_every, out.ctypes.data, max_out, ctypes.byref(tally))
         if code != RINS_OK:
             raise RuntimeError(f"rins_sil_run failed: {status_field(code)} ({code})")
-        return RunResult(out[: tally.outputs], int(tally.steps), int(tally.samples_rejected), int(tally.encoder_rejected))
+        return RunResult(out[: tally.outputs], int(tally.steps), int(tally.samples_rejected),
+                         int(tally.encoder_rejected))
 
 
 @dataclass

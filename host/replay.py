@@ -54,7 +54,8 @@ def replay(scenario: Scenario, log: ImuLog, recorder: RunRecorder, truth: str = 
     # does: the table's reading at t = 0, before the first step's motion.
     initial_encoder = Simulation(scenario).initial_encoder_rad if truth == "scenario" else log.initial_encoder_rad
     nav = core.Ins(ins_config(scenario, initial_encoder))
-    trajectory = make_trajectory(scenario.initial, scenario.trajectory, scenario.duration_s) if truth == "scenario" else None
+    trajectory = (make_trajectory(scenario.initial, scenario.trajectory, scenario.duration_s)
+                  if truth == "scenario" else None)
     steps = outputs = rejected = encoder_rejected = 0
     kept = []
     for chunk in log.chunks():

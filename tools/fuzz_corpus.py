@@ -50,7 +50,8 @@ def config() -> dict[str, bytes]:
 
 
 def mavlink() -> dict[str, bytes]:
-    """Structured records: [u8 >= 64][kind][target sys][target comp][16-byte id] then the fields; raw: [u8 < 64][n][bytes]."""
+    """Structured records: [u8 >= 64][kind][target sys][target comp][16-byte id] then the fields;
+    raw: [u8 < 64][n][bytes]."""
     from pymavlink.dialects.v20 import common as mavlink2
 
     ident = lambda name: name.encode().ljust(16, b"\0")  # noqa: E731

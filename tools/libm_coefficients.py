@@ -257,7 +257,8 @@ def main() -> None:
             coeffs, err = remez(g, w, hi * mpf(10) ** -4, hi, d)
             doubles = remez_doubles(g, w, hi * mpf(10) ** -4, hi, d)
             err_rounded = max_error_rounded(g, w, mpf(0), hi, doubles)
-            note = f"degree {d}: minimax error 2^{float(mpmath.log(err, 2)):.1f}, with double coefficients 2^{float(mpmath.log(err_rounded, 2)):.1f}"
+            note = (f"degree {d}: minimax error 2^{float(mpmath.log(err, 2)):.1f}, "
+                    f"with double coefficients 2^{float(mpmath.log(err_rounded, 2)):.1f}")
             if d != degree:
                 print(f"/* {name} {note} */")
                 continue

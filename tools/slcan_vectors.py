@@ -50,7 +50,8 @@ def frames(rng: random.Random):
 
 def fields(msg: can.Message) -> str:
     data = bytes(msg.data).hex().upper() or "-"
-    return f"{int(msg.is_extended_id)} {int(msg.is_fd)} {int(msg.bitrate_switch)} {msg.arbitration_id:X} {len(msg.data)} {data}"
+    flags = f"{int(msg.is_extended_id)} {int(msg.is_fd)} {int(msg.bitrate_switch)}"
+    return f"{flags} {msg.arbitration_id:X} {len(msg.data)} {data}"
 
 
 def main() -> int:

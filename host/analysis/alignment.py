@@ -133,9 +133,11 @@ def format_alignment(m: AlignmentSummary) -> str:
         f"  time to NAV          {nav}   ({_flags_text(m.flags)})",
         f"  coarse (at {m.coarse_end_s:.0f} s)    heading error {m.coarse_heading_error_rad / ARCMIN:+.2f} arcmin, "
         f"tilt error {m.coarse_tilt_error_rad / ARCSEC:.2f} arcsec",
-        f"  at NAV: heading      error {m.heading_error_rad / ARCSEC:+.3f} arcsec, filter sigma {m.heading_sigma_rad / ARCSEC:.3f} arcsec "
+        f"  at NAV: heading      error {m.heading_error_rad / ARCSEC:+.3f} arcsec, "
+        f"filter sigma {m.heading_sigma_rad / ARCSEC:.3f} arcsec "
         f"(vehicle, with the encoder: {m.vehicle_heading_error_rad / ARCMIN:+.3f} arcmin)",
-        f"          tilt         error E {m.tilt_error_rad[0] / ARCSEC:+.3f} N {m.tilt_error_rad[1] / ARCSEC:+.3f} arcsec, "
+        f"          tilt         error E {m.tilt_error_rad[0] / ARCSEC:+.3f} "
+        f"N {m.tilt_error_rad[1] / ARCSEC:+.3f} arcsec, "
         f"filter sigma {m.tilt_sigma_rad / ARCSEC:.3f} arcsec; attitude NEES {m.nees:.2f}",
         "          gyro bias (s) estimate " + " ".join(f"{x / deg_h:+.5f}" for x in m.gyro_bias_estimate_s)
         + " truth " + " ".join(f"{x / deg_h:+.5f}" for x in m.gyro_bias_truth_s)
@@ -151,13 +153,15 @@ def format_limits(s: sc.Scenario) -> str:
     """The theoretical limits for the scenario (static, and turning over its fine time)."""
     fine = (s.alignment or sc.AlignmentConfig()).fine_time_s
     st = static_limit(s)
-    lines = [f"  limits: static gyrocompass heading {st.heading_rad / ARCSEC:+.2f} arcsec, tilt E {st.tilt_east_rad / ARCSEC:+.3f} "
+    lines = [f"  limits: static gyrocompass heading {st.heading_rad / ARCSEC:+.2f} arcsec, "
+             f"tilt E {st.tilt_east_rad / ARCSEC:+.3f} "
              f"N {st.tilt_north_rad / ARCSEC:+.3f} arcsec"]
     if fine > 0:
         r = rotating_limit(s, fine)
         lines.append(f"          turning table, {fine / 60:.0f} min: heading sigma {r.total_rad / ARCSEC:.3f} arcsec "
                      f"(gyro {r.gyro_rad / ARCSEC:.3f} = {r.axis_factor:.1f} x textbook {r.textbook_rad / ARCSEC:.3f}; "
-                     f"accel {r.accel_rad / ARCSEC:.3f}); axis bias unestimated would cost {r.axis_bias_heading_rad / ARCSEC:+.2f} arcsec")
+                     f"accel {r.accel_rad / ARCSEC:.3f}); axis bias unestimated would cost "
+                     f"{r.axis_bias_heading_rad / ARCSEC:+.2f} arcsec")
     return "\n".join(lines)
 
 

@@ -72,7 +72,8 @@ def residual_biases_s(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
     (M^-1 b; zero when the calibration is perfect)."""
     if s.navigation.calibration == "perfect":
         return np.zeros(3), np.zeros(3)
-    return _compensation_matrix(s.gyro) @ np.asarray(s.gyro.bias), _compensation_matrix(s.accel) @ np.asarray(s.accel.bias)
+    return (_compensation_matrix(s.gyro) @ np.asarray(s.gyro.bias),
+            _compensation_matrix(s.accel) @ np.asarray(s.accel.bias))
 
 
 def _at_rest_errors_n(s: Scenario, c_s_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -69,7 +69,8 @@ class OrthogonalExperiment:
     runs: list[dict]  # per run: levels, angles, responses
     k_means: dict[str, dict[str, list[float]]]  # response -> factor -> mean per level (nan: no run)
     ranges: dict[str, dict[str, float]]  # response -> factor -> range R
-    best_levels_deg: dict[str, dict[str, float | None]]  # response -> factor -> level minimising |response|; None: a tie
+    # response -> factor -> level minimising |response|; None: a tie
+    best_levels_deg: dict[str, dict[str, float | None]]
     level_runs: dict[str, dict[str, list[int]]]  # response -> factor -> runs behind each level mean
     ties: dict[str, dict[str, list[float]]]  # response -> factor -> the levels tied for best (when it is a tie)
 
@@ -104,7 +105,8 @@ def orthogonal_experiment(bias: float = 2.0, model: str = "eq8") -> OrthogonalEx
     for levels in table:
         angles = [LEVELS_DEG[i] for i in levels]
         alpha, beta = angles[:3], angles[3:]
-        runs.append({"levels": levels.tolist(), "alpha_deg": alpha, "beta_deg": beta, **evaluate(alpha, beta, bias, model)})
+        runs.append({"levels": levels.tolist(), "alpha_deg": alpha, "beta_deg": beta,
+                     **evaluate(alpha, beta, bias, model)})
     k_means: dict[str, dict[str, list[float]]] = {}
     ranges: dict[str, dict[str, float]] = {}
     best: dict[str, dict[str, float | None]] = {}
@@ -167,11 +169,13 @@ def format_orthogonal_experiment(result: OrthogonalExperiment, model: str, unit:
     lines.append(f"{'run':>3}  {'alpha (deg)':>14}  {'beta (deg)':>14}  {'N/E':>8} {'U':>8} {'cond':>7}")
     for i, r in enumerate(result.runs, start=1):
         lines.append(
-            f"{i:>3}  {'/'.join(f'{x:g}' for x in r['alpha_deg']):>14}  {'/'.join(f'{x:g}' for x in r['beta_deg']):>14}  "
+            f"{i:>3}  {'/'.join(f'{x:g}' for x in r['alpha_deg']):>14}  "
+            f"{'/'.join(f'{x:g}' for x in r['beta_deg']):>14}  "
             f"{_response_text(r['N'])} {_response_text(r['U'])} {_cond_text(r['cond']):>7}"
         )
     singular = result.singular_runs
-    listed = f"{len(singular)} of 25 runs are singular installations (runs {', '.join(map(str, singular))}: three axes in one plane)"
+    listed = (f"{len(singular)} of 25 runs are singular installations (runs {', '.join(map(str, singular))}: "
+              "three axes in one plane)")
     if singular and any(not np.isfinite(result.runs[i - 1]["N"]) for i in singular):
         lines += ["", f"note: {listed}, with no physical response; the level means they belong to are taken over "
                   "fewer runs, [n] after a mean, and the array is no longer balanced for them"]

@@ -174,10 +174,12 @@ def build_cases(duration_s: float | None, runs: int, budget: bool = True) -> lis
         cases.append(Case(f"{scheme}/self-aligned", scheme, PRIMARY[0], PRIMARY[1], "selfalign",
                           self_aligned_scenario(primary)))
         for k in range(1, runs):
-            cases.append(Case(f"{scheme}/mc{k}", scheme, PRIMARY[0], PRIMARY[1], "mc", replace(primary, seed=primary.seed + k)))
+            cases.append(Case(f"{scheme}/mc{k}", scheme, PRIMARY[0], PRIMARY[1], "mc",
+                              replace(primary, seed=primary.seed + k)))
         if budget:
             for name, alone in budget_sources(primary):
-                cases.append(Case(f"{scheme}/budget/{name}", scheme, PRIMARY[0], PRIMARY[1], "budget", alone, source=name))
+                cases.append(Case(f"{scheme}/budget/{name}", scheme, PRIMARY[0], PRIMARY[1], "budget", alone,
+                                  source=name))
     return cases
 
 
@@ -217,7 +219,8 @@ def _linear_table(em) -> tuple[dict[str, float], dict[str, np.ndarray]]:
         "dPe_max_nmi": float(np.abs(pos[:, 0]).max()) / NMI,
         "dPn_max_nmi": float(np.abs(pos[:, 1]).max()) / NMI,
     }
-    series = {"time_s": em.time_s[1:], "dPe_m": pos[:, 0], "dPn_m": pos[:, 1], "dVe_mps": vel[:, 0], "dVn_mps": vel[:, 1]}
+    series = {"time_s": em.time_s[1:], "dPe_m": pos[:, 0], "dPn_m": pos[:, 1], "dVe_mps": vel[:, 0],
+              "dVn_mps": vel[:, 1]}
     return table, series
 
 
@@ -237,7 +240,8 @@ def error_model_case(case: Case) -> tuple[str, dict]:
         "dPe_sigma_m": float(em.sigma[-1, 5]), "dPn_sigma_m": float(em.sigma[-1, 6]),
         "dVe_sigma_mps": float(em.sigma[-1, 3]), "dVn_sigma_mps": float(em.sigma[-1, 4]),
     }
-    return case.key, {"table": table, "series": series, "contributions": contributions, "noise_sigma_end": noise_sigma_end}
+    return case.key, {"table": table, "series": series, "contributions": contributions,
+                      "noise_sigma_end": noise_sigma_end}
 
 
 class RunsFailed(RuntimeError):
@@ -246,7 +250,8 @@ class RunsFailed(RuntimeError):
     def __init__(self, failures: list[RunFailure], total: int):
         self.failures = failures
         super().__init__(f"{len(failures)} of {total} runs failed: " +
-                         "; ".join(f"{f.variant}: {f.error}" for f in failures[:3]) + ("; ..." if len(failures) > 3 else ""))
+                         "; ".join(f"{f.variant}: {f.error}" for f in failures[:3]) +
+                         ("; ..." if len(failures) > 3 else ""))
 
 
 def _error_model_key(case: Case) -> str:
@@ -316,7 +321,8 @@ def summary_json(exp: ExperimentResult) -> list[dict]:
     out = []
     for scheme in SCHEMES:
         primary = exp.results[main_key(scheme, *PRIMARY)]
-        entry: dict[str, Any] = {"scheme": SCHEME_TITLES[scheme], "key": scheme, "variant": f"{PRIMARY[0]} model, {PRIMARY[1]} gyros"}
+        entry: dict[str, Any] = {"scheme": SCHEME_TITLES[scheme], "key": scheme,
+                                 "variant": f"{PRIMARY[0]} model, {PRIMARY[1]} gyros"}
         entry.update(primary.table)
         entry.update(primary.attitude)  # not in the paper's Table 2: the key figure of a rotating INS all the same
         entry["paper"] = _paper_dict(scheme)
@@ -352,7 +358,8 @@ def budget_rows(exp: ExperimentResult, scheme: str) -> list[dict]:
     rows = []
     for r in exp.results.values():
         if r.case.scheme == scheme and r.case.purpose == "budget":
-            row: dict[str, Any] = {"source": r.case.source, "dP_h_max_nmi": r.dp_h_max_nmi, "dV_h_max_mps": r.dv_h_max_mps}
+            row: dict[str, Any] = {"source": r.case.source, "dP_h_max_nmi": r.dp_h_max_nmi,
+                                   "dV_h_max_mps": r.dv_h_max_mps}
             if r.case.source in linear:
                 row["eq9_dP_h_max_nmi"] = linear[r.case.source]["dP_h_max_nmi"]
                 row["eq9_dV_h_max_mps"] = linear[r.case.source]["dV_h_max_mps"]
@@ -404,7 +411,9 @@ def write_outputs(exp: ExperimentResult, out_dir: Path, json_path: Path | None) 
                                 exp.error_model[main_key(s, *PRIMARY)]["series"]) for s in SCHEMES}
     report.plot_model_comparison(pairs, out_dir / "error_model.png")
     setup = exp.results[main_key(SCHEMES[0], *PRIMARY)].case.scenario
-    noise = [(k, v["noise_sigma_end"]) for k, v in exp.error_model.items() if k.endswith(f"/{PRIMARY[0]}/{PRIMARY[1]}-gyros")]
+    noise = [(k, v["noise_sigma_end"]) for k, v in exp.error_model.items()
+             if k.endswith(f"/{PRIMARY[0]}/{PRIMARY[1]}-gyros")]
     path = out_dir / "report.md"
-    path.write_text(report.experiment_report(setup, PRIMARY, summary, budgets, agree, noise, exp.wall_s, len(exp.results)))
+    path.write_text(report.experiment_report(setup, PRIMARY, summary, budgets, agree, noise, exp.wall_s,
+                                             len(exp.results)))
     return path

@@ -181,7 +181,8 @@ def format_table1(rows: list[dict]) -> str:
     for r in rows:
         p, e, ph = r["paper"], r["eq8"], r["physical"]
         lines.append(
-            f"{r['row']:>3} {'/'.join(str(v) for v in r['alpha_deg']):>12} {'/'.join(str(v) for v in r['beta_deg']):>12} | "
+            f"{r['row']:>3} {'/'.join(str(v) for v in r['alpha_deg']):>12} "
+            f"{'/'.join(str(v) for v in r['beta_deg']):>12} | "
             f"{x(p['N'])} {x(p['U'], w - 2)} | {x(e['N'])} {x(e['U'], w - 2)} {x(e['N'] - p['N'], w - 1, '+')} "
             f"{x(e['U'] - p['U'], w - 1, '+')} | {x(ph['N'])} {x(ph['U'], w - 1)} {ph['condition_number']:6.2f} "
             f"{ph['noise_horizontal']:5.2f}/{ph['noise_vertical']:.2f}"

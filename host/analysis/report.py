@@ -63,7 +63,8 @@ def plot_budget(budget: dict[str, list[dict]], path: Path, title: str) -> None:
     # the axis starts a little below the smallest value, but no more than
     # BUDGET_DECADES below the largest: a source that small is nothing here
     largest = max(all_values, default=1.0)
-    floor = max(min((v for v in all_values if v > 0), default=largest) / 3, largest * 10.0**-BUDGET_DECADES) if log else 0.0
+    floor = max(min((v for v in all_values if v > 0), default=largest) / 3,
+                largest * 10.0**-BUDGET_DECADES) if log else 0.0
     fig, axes = plt.subplots(len(schemes), 1, figsize=(9, 2.6 * len(schemes) + 0.8), squeeze=False, sharex=log)
     for ax, scheme in zip(axes[:, 0], schemes):
         rows = budget[scheme]
@@ -168,7 +169,8 @@ def _setup_paragraph(setup, wall_s: float, runs: int) -> list[str]:
     g, a, t = setup.gyro, setup.accel, setup.turntable
     return [
         f"{setup.duration_s / 3600:g} h, {_place(setup)}, {_rotation(t)}, the paper's error set "
-        f"(gyro drift {_per_axis(g.bias, 'rate', 'deg/h')}, accelerometer bias {_per_axis(a.bias, 'acceleration', 'mGal')}, "
+        f"(gyro drift {_per_axis(g.bias, 'rate', 'deg/h')}, accelerometer bias "
+        f"{_per_axis(a.bias, 'acceleration', 'mGal')}, "
         f"white noise {_per_axis(g.noise, 'rate', 'deg/h')} and {_per_axis(a.noise, 'acceleration', 'mGal')}, "
         f"scale factor {_per_axis(g.scale_factor, 'ratio', 'ppm')} / {_per_axis(a.scale_factor, 'ratio', 'ppm')}, "
         f"platform angle error {to_unit(t.encoder_bias_rad, 'angle', 'arcmin'):g} arcmin).  Full SIL pipeline: "
@@ -227,9 +229,11 @@ def _self_alignment_section(summary: list[dict]) -> list[str]:
     rows = []
     for e in entries:
         sa, a = e["self_aligned"], e["self_aligned"]["alignment"]
-        rows.append([e["scheme"], " / ".join(_fmt(e[k]) for k in TABLE_KEYS), " / ".join(_fmt(sa[k]) for k in TABLE_KEYS),
+        rows.append([e["scheme"], " / ".join(_fmt(e[k]) for k in TABLE_KEYS),
+                     " / ".join(_fmt(sa[k]) for k in TABLE_KEYS),
                      f"{a['heading_error_arcsec']:+.1f} ({a['heading_sigma_arcsec']:.1f})",
-                     f"{a['tilt_error_arcsec'][0]:+.3f} / {a['tilt_error_arcsec'][1]:+.3f} ({a['tilt_sigma_arcsec']:.3f})",
+                     f"{a['tilt_error_arcsec'][0]:+.3f} / {a['tilt_error_arcsec'][1]:+.3f} "
+                     f"({a['tilt_sigma_arcsec']:.3f})",
                      f"{a['vehicle_heading_error_arcmin']:+.2f}"])
     lines.append(markdown_table(
         ["scheme", "attitude given: dVe / dVn / dPe / dPn", "self-aligned: dVe / dVn / dPe / dPn",
@@ -297,12 +301,14 @@ def _error_model_section(agree: list[dict], noise: list[tuple[str, dict]]) -> li
              "Relative difference of the linear model's max errors from the nonlinear run's:", ""]
     lines.append(markdown_table(
         ["case", "dPe", "dPn", "dVe", "dVn"],
-        [[a["case"]] + [f"{100 * a['rel_' + k]:+.2f} %" for k in ("dPe_max_nmi", "dPn_max_nmi", "dVe_max_mps", "dVn_max_mps")]
+        [[a["case"]] + [f"{100 * a['rel_' + k]:+.2f} %"
+                        for k in ("dPe_max_nmi", "dPn_max_nmi", "dVe_max_mps", "dVn_max_mps")]
          for a in agree]))
     lines += ["", "![error model](error_model.png)", ""]
     if noise:
         lines += ["Noise alone, 1-sigma at the end of the run from the error equations' covariance: " + "; ".join(
-            f"{k.split('/')[0]}: dPe {v['dPe_sigma_m']:.1f} m, dPn {v['dPn_sigma_m']:.1f} m" for k, v in noise) + ".", ""]
+            f"{k.split('/')[0]}: dPe {v['dPe_sigma_m']:.1f} m, dPn {v['dPn_sigma_m']:.1f} m" for k, v in noise)
+            + ".", ""]
     return lines
 
 
@@ -338,7 +344,8 @@ def verdict(summary: list[dict], duration_s: float) -> str:
         names = [e["scheme"] for e in better]
         share = ("every non-orthogonal scheme beats" if len(better) == len(others) else
                  "no non-orthogonal scheme beats" if not better else
-                 f"only {' and '.join(names) if len(names) < 3 else ', '.join(names)} beat{'s' if len(names) == 1 else ''}")
+                 f"only {' and '.join(names) if len(names) < 3 else ', '.join(names)} "
+                 f"beat{'s' if len(names) == 1 else ''}")
         parts.append(f"with {reading} {share} the orthogonal one (max position error "
                      f"{min(value(e) for e in others):.3g} to {max(value(e) for e in others):.3g} n mile against "
                      f"{base:.3g}; best {best['scheme']})")

@@ -63,7 +63,8 @@ def schema(columns: Sequence[Column], metadata: dict[str, Any] | None = None) ->
     return pa.schema([c.field() for c in columns], metadata=meta)
 
 
-def write_rows(path: Path, columns: Sequence[Column], rows: Iterable[dict], metadata: dict[str, Any] | None = None) -> None:
+def write_rows(path: Path, columns: Sequence[Column], rows: Iterable[dict],
+               metadata: dict[str, Any] | None = None) -> None:
     """A table of `rows` (dicts; a missing value is null), written atomically."""
     rows = list(rows)
     s = schema(columns, metadata)

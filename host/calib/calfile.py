@@ -110,7 +110,8 @@ def _list(raw: Any, path: str, key: str, shape: tuple[int, ...], dimension: str 
                 raise ScenarioError(path, where, f"{v!r} is not a finite number")
             out[index] = float(v)
         else:
-            out[index] = check_value(Quantity(dimension, -np.inf, np.inf, next(iter(units.UNITS[dimension]))), v, path, where)
+            spec = Quantity(dimension, -np.inf, np.inf, next(iter(units.UNITS[dimension])))
+            out[index] = check_value(spec, v, path, where)
     return out
 
 
@@ -124,7 +125,8 @@ def _triad(doc: dict[str, Any], triad: str, path: str) -> TriadCalibration:
     for needed in ("lsb", "measurement_matrix", "bias"):
         if needed not in raw:
             raise ScenarioError(path, f"{triad}.{needed}", "missing")
-    lsb = check_value(Quantity(lsb_dim, 0.0, 1.0, _UNITS[triad][3], exclusive_lo=True), raw["lsb"], path, f"{triad}.lsb")
+    lsb = check_value(Quantity(lsb_dim, 0.0, 1.0, _UNITS[triad][3], exclusive_lo=True), raw["lsb"], path,
+                      f"{triad}.lsb")
 
     def optional(key: str, shape, dimension):
         return _list(raw[key], path, f"{triad}.{key}", shape, dimension) if key in raw else np.zeros(shape)

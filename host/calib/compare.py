@@ -122,17 +122,19 @@ def end_to_end(plan: calplan.CalibrationPlan, schemes=SCHEMES, duration_s: float
         for variant, cal in variants.items():
             run = run_sil(field_scenario(base, record.truth, cal))
             m = run.max_abs()
-            horizontal = float(np.max(np.hypot(run.position_error_enu_m[:, 0], run.position_error_enu_m[:, 1]), initial=0.0))
+            horizontal = float(np.max(np.hypot(run.position_error_enu_m[:, 0], run.position_error_enu_m[:, 1]),
+                                      initial=0.0))
             rows.append(EndToEndRow(name, variant, horizontal, m["dPe_max_m"], m["dPn_max_m"]))
     return rows
 
 
 def format_end_to_end(rows: list[EndToEndRow]) -> str:
-    lines = ["| installation | firmware told | max horizontal error (n mile) | max dPe (n mile) | max dPn (n mile) | vs truth |",
+    lines = ["| installation | firmware told | max horizontal error (n mile) | max dPe (n mile) "
+             "| max dPn (n mile) | vs truth |",
              "|---|---|---|---|---|---|"]
     truth = {r.scheme: r.max_horizontal_m for r in rows if r.variant == "truth"}
     for r in rows:
         ratio = r.max_horizontal_m / truth[r.scheme] if truth.get(r.scheme) else float("nan")
-        lines.append(f"| {r.scheme} | {r.variant} | {r.max_horizontal_m / units.NMI:.3f} | {r.dpe_max_m / units.NMI:.3f} | "
-                     f"{r.dpn_max_m / units.NMI:.3f} | {ratio:.3f} |")
+        lines.append(f"| {r.scheme} | {r.variant} | {r.max_horizontal_m / units.NMI:.3f} "
+                     f"| {r.dpe_max_m / units.NMI:.3f} | {r.dpn_max_m / units.NMI:.3f} | {ratio:.3f} |")
     return "\n".join(lines)

@@ -78,7 +78,8 @@ def sensor_model(theta: np.ndarray, a: np.ndarray, f: np.ndarray, asymmetry: boo
     return out
 
 
-def _design(a: np.ndarray, f: np.ndarray, k: np.ndarray, n_params: int, asymmetry: bool, g_sensitivity: bool) -> np.ndarray:
+def _design(a: np.ndarray, f: np.ndarray, k: np.ndarray, n_params: int, asymmetry: bool,
+            g_sensitivity: bool) -> np.ndarray:
     """A with rows (window w, axis i) in the order w * 3 + i."""
     w = a.shape[0]
     design = np.zeros((w, 3, n_params))

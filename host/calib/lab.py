@@ -38,7 +38,8 @@ def truth_calibration(truth: labtable.ImuTruth) -> calfile.Calibration:
 def drawing_calibration(scenario: Scenario) -> calfile.Calibration:
     """No calibration: the drawing's installation, unit scale factors, no bias."""
     def triad(t) -> calfile.TriadCalibration:
-        return calfile.TriadCalibration(lsb=t.lsb, measurement_matrix=measurement_matrix(t.alpha_rad, t.beta_rad, t.model),
+        return calfile.TriadCalibration(lsb=t.lsb,
+                                        measurement_matrix=measurement_matrix(t.alpha_rad, t.beta_rad, t.model),
                                         bias=np.zeros(3))
     return calfile.Calibration(triad(scenario.gyro), triad(scenario.accel), source="the drawing")
 

@@ -80,12 +80,16 @@ def run(args: argparse.Namespace) -> int:
         print(f"{e['scheme']:26s} " + " ".join(f"{e[k]:8.2f}" for k in keys) + f" {e['heading_error_max_arcmin']:7.2f}'"
               + "   " + "  ".join(f"{p[k]:.2f}" for k in keys), file=table)
     if all("self_aligned" in e for e in summary):
-        print(f"{'self-aligned start-up':26s} " + " ".join(f"{'':8s}" for _ in keys) + f" {'':8s}   heading error at NAV", file=table)
+        print(f"{'self-aligned start-up':26s} " + " ".join(f"{'':8s}" for _ in keys)
+              + f" {'':8s}   heading error at NAV", file=table)
         for e in summary:
             a = e["self_aligned"]
-            print(f"{e['scheme']:26s} " + " ".join(f"{a[k]:8.2f}" for k in keys) + f" {a['heading_error_max_arcmin']:7.2f}'"
-                  f"   {a['alignment']['heading_error_arcsec']:+.1f} arcsec (sigma {a['alignment']['heading_sigma_arcsec']:.1f}), "
+            print(f"{e['scheme']:26s} " + " ".join(f"{a[k]:8.2f}" for k in keys)
+                  + f" {a['heading_error_max_arcmin']:7.2f}'"
+                  f"   {a['alignment']['heading_error_arcsec']:+.1f} arcsec "
+                  f"(sigma {a['alignment']['heading_sigma_arcsec']:.1f}), "
                   f"NAV at {a['alignment']['time_to_nav_s'] / 60:.0f} min", file=table)
-    print(f"(heading: max |heading error|, arcmin; {summary[0]['variant']}; every reading, the budget and Eq. 9 in {path})", file=table)
+    print(f"(heading: max |heading error|, arcmin; {summary[0]['variant']}; every reading, "
+          f"the budget and Eq. 9 in {path})", file=table)
     print(f"report: {path}  ({exp.wall_s:.0f} s)", file=table)
     return EXIT_OK

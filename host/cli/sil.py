@@ -33,7 +33,8 @@ def run(args: argparse.Namespace) -> int:
     with RunRecorder(args.out, "sil", s.name, SIL_RESOLUTION, TABLE_FORMATS[args.table_format], metadata) as rec, \
             progress_bar(s.n_steps, s.name, "step", args.no_progress) as bar:
         def record(chunk, solutions) -> None:
-            rec.add(chunk.output_steps * s.step_s, NavStates.from_solutions(solutions), NavStates.from_truth(chunk.truth))
+            rec.add(chunk.output_steps * s.step_s, NavStates.from_solutions(solutions),
+                    NavStates.from_truth(chunk.truth))
 
         result = run_sil(s, progress=bar.update, on_chunk=record)
         counts = {"samples_rejected": result.samples_rejected, "encoder_rejected": result.encoder_rejected,

@@ -226,7 +226,8 @@ def _open_table_log(path: Path, s, chunk_rows: int) -> ImuLog:
     cols = arrays(first)
     if encoder_col is not None:
         log.initial_encoder_rad = float(_encoder_rad(cols[encoder_col][:1], encoder_col)[0])
-    state: dict[str, Any] = {"step": 1, "row": 1, "last_t": None, "skip": bool(cols["time_s"].size and cols["time_s"][0] == 0.0)}
+    state: dict[str, Any] = {"step": 1, "row": 1, "last_t": None,
+                             "skip": bool(cols["time_s"].size and cols["time_s"][0] == 0.0)}
     if state["skip"]:
         log.notes.append("the row at time_s = 0 is the start (its encoder reading starts the navigation)")
 

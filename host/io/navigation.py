@@ -114,7 +114,8 @@ def summary_resolution(resolution: Mapping[str, float]) -> dict[str, float]:
     return {"duration_s": r["time_s"], "dPe_max_m": r["dPe_m"], "dPn_max_m": r["dPn_m"], "dPh_max_m": r["dPe_m"],
             "dPh_max_nmi": r["dPe_m"] / NMI, "dPh_end_m": r["dPe_m"],
             "dVe_max_mps": r["dVe_mps"], "dVn_max_mps": r["dVn_mps"], "dVh_max_mps": r["dVe_mps"],
-            "heading_error_max_arcmin": r["heading_error_arcmin"], "heading_error_end_arcmin": r["heading_error_arcmin"],
+            "heading_error_max_arcmin": r["heading_error_arcmin"],
+            "heading_error_end_arcmin": r["heading_error_arcmin"],
             "tilt_error_max_arcmin": r["phi_e_arcmin"]}
 
 

@@ -202,7 +202,8 @@ class TableWriter:
             self.abort()
 
 
-def write_table(path_stem: Path, columns: Sequence[Column], data: Mapping[str, np.ndarray], **kwargs) -> dict[str, Path]:
+def write_table(path_stem: Path, columns: Sequence[Column], data: Mapping[str, np.ndarray],
+                **kwargs) -> dict[str, Path]:
     """A whole table at once (TableWriter with one chunk)."""
     table = TableWriter(path_stem, columns, **kwargs)
     try:
@@ -263,7 +264,8 @@ def read_arrow(path: Path):
         raise TableError(f"{path}: is a folder, not a table") from None
     except (pa.ArrowInvalid, pa.ArrowTypeError, OSError) as exc:
         first = str(exc).strip().splitlines()[0]
-        raise TableError(f"{path}: not a readable {'Parquet' if path.suffix == '.parquet' else 'CSV'} table: {first}") from None
+        kind = "Parquet" if path.suffix == ".parquet" else "CSV"
+        raise TableError(f"{path}: not a readable {kind} table: {first}") from None
 
 
 def numeric_columns(arrow_table, path: Path, names: Sequence[str] | None = None) -> dict[str, np.ndarray]:

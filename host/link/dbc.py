@@ -130,13 +130,15 @@ class _Layout:
             code = _signal_code(msg, sig)
             first = sig.start // 8
             if first < pos:
-                raise UnsupportedMessage(f"message {msg.name} (0x{msg.frame_id:x}) signal {sig.name}: overlaps the previous signal")
+                raise UnsupportedMessage(f"message {msg.name} (0x{msg.frame_id:x}) signal {sig.name}: "
+                                         "overlaps the previous signal")
             if first > pos:
                 fmt.append(f"{first - pos}x")
             fmt.append(code)
             pos = first + sig.length // 8
         if pos > msg.length:
-            raise UnsupportedMessage(f"message {msg.name} (0x{msg.frame_id:x}): signals end at byte {pos}, beyond length {msg.length}")
+            raise UnsupportedMessage(f"message {msg.name} (0x{msg.frame_id:x}): signals end at byte {pos}, "
+                                     f"beyond length {msg.length}")
         if pos < msg.length:
             fmt.append(f"{msg.length - pos}x")
         self.struct = struct.Struct("".join(fmt))

@@ -215,11 +215,13 @@ def _section(doc: dict[str, Any], name: str, path: str) -> dict[str, Any]:
 def _positions(raw: Any, path: str) -> tuple[tuple[float, float], ...]:
     key = "static.positions"
     if not isinstance(raw, list) or not raw:
-        raise sc.ScenarioError(path, key, "expected a list of [outer, inner] angle pairs, e.g. [[\"0 deg\", \"90 deg\"]]")
+        raise sc.ScenarioError(path, key,
+                               "expected a list of [outer, inner] angle pairs, e.g. [[\"0 deg\", \"90 deg\"]]")
     pairs = []
     for i, pair in enumerate(raw):
         if not isinstance(pair, list) or len(pair) != 2:
-            raise sc.ScenarioError(path, f"{key}[{i}]", f"{pair!r}: expected [outer, inner], e.g. [\"0 deg\", \"90 deg\"]")
+            raise sc.ScenarioError(path, f"{key}[{i}]",
+                                   f"{pair!r}: expected [outer, inner], e.g. [\"0 deg\", \"90 deg\"]")
         pairs.append(tuple(sc.check_value(ANGLE, v, path, f"{key}[{i}][{j}]") for j, v in enumerate(pair)))
     return tuple(pairs)  # type: ignore[return-value]
 
@@ -260,7 +262,8 @@ def load(path: str | Path) -> CalibrationPlan:
                                    tuple(values["rates"]), values.get("turns", 1)))
     imu = _section(doc, "imu", p)
     if "scenario" not in imu:
-        raise sc.ScenarioError(p, "imu.scenario", "missing: the scenario file giving the IMU's drawing (installation, lsb, noise)")
+        raise sc.ScenarioError(p, "imu.scenario",
+                               "missing: the scenario file giving the IMU's drawing (installation, lsb, noise)")
     imu_path = path.parent / imu["scenario"]
     try:
         drawing = sc.load(imu_path)
@@ -293,7 +296,8 @@ def load(path: str | Path) -> CalibrationPlan:
     if abs(plan.imu.rate_hz - plan.rate_hz) > 1e-9:
         raise sc.ScenarioError(p, "rate", f"must equal the IMU scenario's rate {plan.imu.rate_hz:g} Hz")
     if plan.estimate_g_sensitivity and not plan.rate_tests:
-        raise sc.ScenarioError(p, "estimator.g_sensitivity", "needs rate tests (statics alone cannot tell it from the scale factors)")
+        raise sc.ScenarioError(p, "estimator.g_sensitivity",
+                               "needs rate tests (statics alone cannot tell it from the scale factors)")
     if not math.isfinite(plan.dwell_s * plan.rate_hz) or plan.dwell_s * plan.rate_hz < 2:
         raise sc.ScenarioError(p, "static.dwell", "shorter than two IMU samples")
     return plan

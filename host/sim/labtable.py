@@ -227,7 +227,8 @@ def build_timeline(plan: CalibrationPlan, errors: TableErrors | None = None) -> 
             starts.append((true_o, true_i))
             add(np.zeros(seg.window_steps), np.zeros(0))
             continue
-        spin_up = plan_rate_change(0.0, seg.rate_rad_s, plan.table.move_acceleration_rad_s2, step) * (1.0 + e.rate_error)
+        spin_up = (plan_rate_change(0.0, seg.rate_rad_s, plan.table.move_acceleration_rad_s2, step)
+                   * (1.0 + e.rate_error))
         hold = np.zeros(settle.shape[0] + seg.window_steps)
         spin_down = -spin_up
         profile = np.concatenate([spin_up, hold, spin_down])
@@ -346,7 +347,8 @@ def window_means(plan: CalibrationPlan, errors: TableErrors | None = None,
         rate = seg.rate_rad_s * (1.0 + e.rate_error) if read_rates is None else read_rates[k] - e.rate_reading(k)
         duration = seg.window_steps * step
         if seg.kind == "rate":
-            spin_up = plan_rate_change(0.0, seg.rate_rad_s, plan.table.move_acceleration_rad_s2, step) * (1.0 + e.rate_error)
+            spin_up = (plan_rate_change(0.0, seg.rate_rad_s, plan.table.move_acceleration_rad_s2, step)
+                       * (1.0 + e.rate_error))
             before = _displacement(np.concatenate([spin_up, settle]), step)
             if seg.axis == "outer":
                 phi_o += before
@@ -465,4 +467,5 @@ def simulate(plan: CalibrationPlan, seed: int | None = None, chunk_steps: int = 
         gyro_parts.append(_measure(gyro, truth.gyro, dtheta, f_mean, first + 1))
         accel_parts.append(_measure(accel, truth.accel, dv, f_mean, first + 1))
     read = true_rates(plan, errors) + errors.rate_reading_rad_s
-    return LabRecord(plan, np.concatenate(gyro_parts), np.concatenate(accel_parts), timeline.windows, read, errors, truth)
+    return LabRecord(plan, np.concatenate(gyro_parts), np.concatenate(accel_parts), timeline.windows, read, errors,
+                     truth)

@@ -207,7 +207,8 @@ class MooredTrajectory(Trajectory):
         self._forward = (np.sin(heading), np.cos(heading))   # (east, north) of the mean heading
         self._starboard = (np.cos(heading), -np.sin(heading))
         self._r_m0 = float(earth.radius_meridian(initial.latitude_rad)) + initial.height_m
-        self._r_n0 = (float(earth.radius_prime_vertical(initial.latitude_rad)) + initial.height_m) * np.cos(initial.latitude_rad)
+        self._r_n0 = ((float(earth.radius_prime_vertical(initial.latitude_rad)) + initial.height_m)
+                      * np.cos(initial.latitude_rad))
 
     @staticmethod
     def _sinusoid(amplitude, period, t):
@@ -299,7 +300,8 @@ class MotionTrajectory(Trajectory):
         du_dyaw = np.stack([cp * cy, -cp * sy, np.zeros_like(sp)], axis=-1)
         du_dpitch = np.stack([-sp * sy, -sp * cy, cp], axis=-1)
         velocity = speed[..., None] * u
-        acceleration = accel[..., None] * u + speed[..., None] * (du_dyaw * r_yaw[..., None] + du_dpitch * r_pitch[..., None])
+        acceleration = (accel[..., None] * u
+                        + speed[..., None] * (du_dyaw * r_yaw[..., None] + du_dpitch * r_pitch[..., None]))
         return velocity, acceleration, (roll, pitch, yaw, r_roll, r_pitch, r_yaw)
 
     def _grid(self, duration_s: float) -> np.ndarray:

@@ -214,7 +214,8 @@ class CommandFollower:
                 current = theta_stop % TWO_PI
                 target = cmd.angle_rad % TWO_PI
                 move = (target - current) % TWO_PI if cmd.rate_rad_s >= 0 else -((current - target) % TWO_PI)
-            self._queue = np.concatenate([stop, plan_move(move, cmd.rate_rad_s or c.rate_rad_s, c.acceleration_rad_s2, self.step_s)])
+            self._queue = np.concatenate(
+                [stop, plan_move(move, cmd.rate_rad_s or c.rate_rad_s, c.acceleration_rad_s2, self.step_s)])
         else:
             raise ValueError(f"unknown turntable command mode {cmd.mode}")
 

@@ -67,4 +67,5 @@ def _exclusive_runs_alone(request: pytest.FixtureRequest) -> None:
     source): no other test may run meanwhile.  make test-py runs them first,
     alone (pytest -m exclusive), and the rest after on two workers."""
     if request.node.get_closest_marker("exclusive") and os.environ.get("PYTEST_XDIST_WORKER"):
-        pytest.fail("an exclusive test runs alone, not on a pytest-xdist worker: pytest -m exclusive (make test-py does)")
+        pytest.fail("an exclusive test runs alone, not on a pytest-xdist worker: pytest -m exclusive "
+                    "(make test-py does)")

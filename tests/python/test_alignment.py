@@ -87,8 +87,8 @@ def test_b_turning_table_reaches_the_noise_limit_and_beats_the_gyrocompass():
     closed = rotating_limit(s, s.alignment.fine_time_s)
     print(f"turning, 10 min: RMS heading error {rms / ARCSEC:.3f} arcsec over 32 seeds; noise limit "
           f"{bound.heading_sigma_rad / ARCSEC:.3f} (biases leave {bound.heading_error_rad / ARCSEC:+.3f}; closed form "
-          f"{closed.total_rad / ARCSEC:.3f}: gyro {closed.gyro_rad / ARCSEC:.3f} = {closed.axis_factor:.1f} x the textbook "
-          f"{closed.textbook_rad / ARCSEC:.3f}, accel {closed.accel_rad / ARCSEC:.3f})")
+          f"{closed.total_rad / ARCSEC:.3f}: gyro {closed.gyro_rad / ARCSEC:.3f} = {closed.axis_factor:.1f} "
+          f"x the textbook {closed.textbook_rad / ARCSEC:.3f}, accel {closed.accel_rad / ARCSEC:.3f})")
     assert limit / 1.5 <= rms <= 1.5 * limit
     # the closed form and the numerical limit agree for this isotropic triad
     assert closed.total_rad == pytest.approx(bound.heading_sigma_rad, rel=0.15)
@@ -96,7 +96,8 @@ def test_b_turning_table_reaches_the_noise_limit_and_beats_the_gyrocompass():
     # against the static alignment of the same sensors: the turn removes the
     # bias limit, leaving the noise limit
     st = static(s)
-    static_error = float(np.mean([summarise_alignment(run_sil(replace(st, seed=seed))).heading_error_rad for seed in (1, 2)]))
+    static_error = float(np.mean([summarise_alignment(run_sil(replace(st, seed=seed))).heading_error_rad
+                                  for seed in (1, 2)]))
     static_bound = alignment_bound(st, st.alignment.fine_time_s).heading_error_rad
     predicted = abs(static_bound) / limit
     measured = abs(static_error) / rms
@@ -114,7 +115,8 @@ def test_b_non_orthogonal_triads_reach_their_own_noise_limit(scheme):
     s = paper(scheme, scale_factors=False)
     m = summarise_alignment(run_sil(s))
     bound = alignment_bound(s, s.alignment.fine_time_s)
-    print(f"{scheme}: heading error {m.heading_error_rad / ARCSEC:+.3f}, filter sigma {m.heading_sigma_rad / ARCSEC:.3f}, "
+    print(f"{scheme}: heading error {m.heading_error_rad / ARCSEC:+.3f}, "
+          f"filter sigma {m.heading_sigma_rad / ARCSEC:.3f}, "
           f"noise limit {bound.heading_sigma_rad / ARCSEC:.3f} arcsec")
     assert m.heading_sigma_rad == pytest.approx(bound.heading_sigma_rad, rel=0.15)
     assert abs(m.heading_error_rad) <= 3.0 * bound.heading_sigma_rad
@@ -126,7 +128,8 @@ def test_c_monte_carlo_attitude_nees_is_in_the_chi_square_band():
     does not model, are off."""
     base = paper(scale_factors=False)
     gyro_sigma, accel_sigma = 0.01 * DEG / HOUR, 2e-5
-    plan = replace(base.alignment, fine_time_s=300.0, gyro_bias_sigma=(gyro_sigma,) * 3, accel_bias_sigma=(accel_sigma,) * 3)
+    plan = replace(base.alignment, fine_time_s=300.0, gyro_bias_sigma=(gyro_sigma,) * 3,
+                   accel_bias_sigma=(accel_sigma,) * 3)
     nees = []
     for run in range(50):
         rng = np.random.default_rng(1000 + run)
@@ -166,8 +169,8 @@ def test_moored_fine_alignment_and_damped_navigation():
 
 
 def test_with_self_alignment_turns_any_stationary_scenario_into_an_aligned_start_up():
-    s = with_self_alignment(sc.load(REPO / "scenarios" / "paper" / "scheme3.toml"), coarse_time_s=60.0, fine_time_s=120.0,
-                            velocity_sigma_mps=1e-6)
+    s = with_self_alignment(sc.load(REPO / "scenarios" / "paper" / "scheme3.toml"), coarse_time_s=60.0,
+                            fine_time_s=120.0, velocity_sigma_mps=1e-6)
     r = run_sil(replace(s, duration_s=240.0))
     m = summarise_alignment(r)
     assert m.self_aligned and m.time_to_nav_s == pytest.approx(180.0)

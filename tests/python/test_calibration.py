@@ -60,7 +60,8 @@ def test_shipped_plans_load(path):
 def test_bad_plan_names_the_key(tmp_path):
     text = (PLANS / "6-position.toml").read_text().replace('levelling = "1 arcsec"', 'levelling = "1 mGal"')
     bad = tmp_path / "bad.toml"
-    bad.write_text(text.replace('scenario = "../paper/scheme3.toml"', f'scenario = "{REPO}/scenarios/paper/scheme3.toml"'))
+    bad.write_text(text.replace('scenario = "../paper/scheme3.toml"',
+                                f'scenario = "{REPO}/scenarios/paper/scheme3.toml"'))
     with pytest.raises(sc.ScenarioError) as info:
         calplan.load(bad)
     assert info.value.key == "table.levelling" and "arcsec" in str(info.value)
@@ -185,7 +186,8 @@ def test_single_axis_table_cannot_observe_the_accelerometers():
     assert (gyro.rank, len(gyro.names)) == (15, 15)
     with_g = fisher.fisher_information(replace(plan, estimate_g_sensitivity=True), "gyro")
     assert (with_g.rank, len(with_g.names)) == (15, 24)
-    two_axis = fisher.fisher_information(replace(calplan.load(PLANS / "19-position.toml"), estimate_g_sensitivity=True), "gyro")
+    two_axis = fisher.fisher_information(replace(calplan.load(PLANS / "19-position.toml"), estimate_g_sensitivity=True),
+                                         "gyro")
     assert two_axis.rank == 24
 
 
@@ -232,7 +234,8 @@ def test_scenario_loads_a_calibration_relative_to_itself(tmp_path, plan19):
     (tmp_path / "cal").mkdir()
     calfile.write(tmp_path / "cal" / "unit7.toml", cal)
     scenario = tmp_path / "field.toml"
-    scenario.write_text(f'base = "{REPO}/scenarios/examples/tactical-grade.toml"\n[navigation]\ncalibration = "cal/unit7.toml"\n')
+    scenario.write_text(f'base = "{REPO}/scenarios/examples/tactical-grade.toml"\n'
+                        '[navigation]\ncalibration = "cal/unit7.toml"\n')
     s = sc.load(scenario)
     np.testing.assert_array_equal(s.navigation.calibration_file.gyro.measurement_matrix, cal.gyro.measurement_matrix)
     # nav_config hands the matrices to the core
@@ -247,7 +250,8 @@ def test_scenario_loads_a_calibration_relative_to_itself(tmp_path, plan19):
     with pytest.raises(sc.ScenarioError) as info:
         sc.load(scenario)
     assert info.value.key == "navigation.calibration" and "gyro.lsb" in str(info.value)
-    scenario.write_text(f'base = "{REPO}/scenarios/examples/tactical-grade.toml"\n[navigation]\ncalibration = "nope.toml"\n')
+    scenario.write_text(f'base = "{REPO}/scenarios/examples/tactical-grade.toml"\n'
+                        '[navigation]\ncalibration = "nope.toml"\n')
     with pytest.raises(sc.ScenarioError) as info:
         sc.load(scenario)
     assert info.value.key == "navigation.calibration"
@@ -256,7 +260,8 @@ def test_scenario_loads_a_calibration_relative_to_itself(tmp_path, plan19):
 def test_calibration_of_the_truth_navigates_as_the_perfect_one(plan19):
     """The core's MATRIX form told the truth's K and bias gives the same
     navigation as its ANGLES form told the same errors ('perfect')."""
-    plan = replace(plan19, gyro_truth=replace(plan19.gyro_truth, asymmetry=0.0), accel_truth=replace(plan19.accel_truth, asymmetry=0.0))
+    plan = replace(plan19, gyro_truth=replace(plan19.gyro_truth, asymmetry=0.0),
+                   accel_truth=replace(plan19.accel_truth, asymmetry=0.0))
     truth = labtable.draw_imu_truth(plan, np.random.default_rng(2))
     base = replace(sc.load(REPO / "scenarios" / "paper" / "scheme1.toml"), duration_s=1800.0)
     base = base.with_errors_off()
@@ -296,7 +301,8 @@ def test_plan_comparison_covers_the_installations():
     # the installation changes what the six positions see: a skewed triad's
     # rows are never along gravity, so its asymmetry is seen differently
     orth = by[("6-position", "orthogonal")].sigma["accel asymmetry"]
-    assert any(abs(by[("6-position", s)].sigma["accel asymmetry"] / orth - 1) > 0.1 for s in ("scheme1", "scheme2", "scheme3"))
+    assert any(abs(by[("6-position", s)].sigma["accel asymmetry"] / orth - 1) > 0.1
+               for s in ("scheme1", "scheme2", "scheme3"))
     assert "| 19-position | scheme3 |" in compare.format_plan_rows(rows)
 
 
@@ -304,10 +310,12 @@ def test_cli_writes_a_calibration_and_a_field_scenario(tmp_path):
     plan = tmp_path / "plan.toml"
     text = (PLANS / "6-position.toml").read_text()
     text = text.replace('dwell = "60 s"', 'dwell = "2 s"').replace("turns = 10", "turns = 1")
-    plan.write_text(text.replace('scenario = "../paper/scheme3.toml"', f'scenario = "{REPO}/scenarios/paper/scheme3.toml"'))
+    plan.write_text(text.replace('scenario = "../paper/scheme3.toml"',
+                                 f'scenario = "{REPO}/scenarios/paper/scheme3.toml"'))
     out = tmp_path / "calib.toml"
     field = tmp_path / "field.toml"
-    run = subprocess.run([sys.executable, "-m", "rins", "calibrate", str(plan), "--out", str(out), "--scenario-out", str(field)],
+    run = subprocess.run([sys.executable, "-m", "rins", "calibrate", str(plan), "--out", str(out),
+                          "--scenario-out", str(field)],
                          capture_output=True, text=True, cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     assert "chi2/dof" in run.stdout

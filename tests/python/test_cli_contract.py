@@ -92,7 +92,8 @@ FILES = {
 # (id, argv, exit code, command as it opens the line, a fragment the line must hold)
 CASES = [
     # analyze
-    ("table1-bias-apples", ["analyze", "table1", "--bias", "5 apples"], USAGE, "analyze table1", "neither an acceleration"),
+    ("table1-bias-apples", ["analyze", "table1", "--bias", "5 apples"], USAGE, "analyze table1",
+     "neither an acceleration"),
     ("table1-format", ["analyze", "table1", "--format", "xml"], USAGE, "analyze table1", "--format"),
     ("angles-two-alphas", ["analyze", "angles", "--alpha", "15", "30", "--beta", "60", "75", "60"], USAGE,
      "analyze angles", "expected 3 arguments"),
@@ -113,7 +114,8 @@ CASES = [
     ("check-missing", ["scenario", "check", "{dir}/nowhere.toml"], USAGE, "scenario check", "no such scenario file"),
     ("check-folder", ["scenario", "check", "{dir}"], USAGE, "scenario check", "is a folder"),
     ("check-latin1", ["scenario", "check", "{latin1}"], USAGE, "scenario check", "not UTF-8"),
-    ("check-unknown-key", ["scenario", "check", "{unknown_key}"], USAGE, "scenario check", "gyro.bias_drift: unknown key"),
+    ("check-unknown-key", ["scenario", "check", "{unknown_key}"], USAGE, "scenario check",
+     "gyro.bias_drift: unknown key"),
     ("check-bad-unit", ["scenario", "check", "{bad_unit}"], USAGE, "scenario check", "mGal is a unit of acceleration"),
     ("check-syntax", ["scenario", "check", "{not_toml}"], USAGE, "scenario check", "not valid TOML"),
     # sil
@@ -124,11 +126,15 @@ CASES = [
     ("sil-huge", ["sil", S3, "--duration", "31 d", "--out", "{out}"], USAGE, "sil", "allowed: (0, 30] d"),
     ("sil-unparsable", ["sil", S3, "--duration", "two hours", "--out", "{out}"], USAGE, "sil", "'<number> <unit>'"),
     ("sil-bad-unit", ["sil", S3, "--duration", "2 mGal"], USAGE, "sil", "not time"),
-    ("sil-below-one-step", ["sil", S3, "--duration", "1 ms", "--out", "{out}"], USAGE, "sil", "shorter than one IMU step"),
-    ("sil-out-is-file", ["sil", S3, "--duration", "1 min", "--out", "{a_file}"], USAGE, "sil", "is a file, not a folder"),
-    ("sil-out-under-file", ["sil", S3, "--duration", "1 min", "--out", "{a_file}/sub"], USAGE, "sil", "is a file, not a folder"),
+    ("sil-below-one-step", ["sil", S3, "--duration", "1 ms", "--out", "{out}"], USAGE, "sil",
+     "shorter than one IMU step"),
+    ("sil-out-is-file", ["sil", S3, "--duration", "1 min", "--out", "{a_file}"], USAGE, "sil",
+     "is a file, not a folder"),
+    ("sil-out-under-file", ["sil", S3, "--duration", "1 min", "--out", "{a_file}/sub"], USAGE, "sil",
+     "is a file, not a folder"),
     ("sil-out-unwritable", ["sil", S3, "--duration", "1 min", "--out", UNWRITABLE], USAGE, "sil", "cannot create"),
-    ("sil-json-is-folder", ["sil", S3, "--duration", "1 min", "--json", "{dir}"], USAGE, "sil", "is a folder, not a file"),
+    ("sil-json-is-folder", ["sil", S3, "--duration", "1 min", "--json", "{dir}"], USAGE, "sil",
+     "is a folder, not a file"),
     ("sil-unknown-option", ["sil", S3, "--durations", "1 min"], USAGE, "sil", "unrecognized arguments"),
     # experiment
     ("experiment-negative", ["experiment", "--duration", "-1 h", "--out", "{out}"], USAGE, "experiment",
@@ -148,7 +154,8 @@ CASES = [
     ("sweep-rate", ["sweep", "{sweep_rate}"], USAGE, "sweep",
      "rotation.fast.rate: '100 deg/s' is out of range; allowed: [-60, 60] deg/s"),
     ("sweep-error-key", ["sweep", "{sweep_error_key}"], USAGE, "sweep", "errors.tilted.gyro.alpha: unknown key"),
-    ("sweep-angle-unit", ["sweep", "{sweep_angle_unit}"], USAGE, "sweep", "angles.beta2[1]: '0.1 deg/h': deg/h is a unit of rate"),
+    ("sweep-angle-unit", ["sweep", "{sweep_angle_unit}"], USAGE, "sweep",
+     "angles.beta2[1]: '0.1 deg/h': deg/h is a unit of rate"),
     ("sweep-duration-negative", ["sweep", str(REPO / "scenarios" / "sweeps" / "paper-grid.toml"), "--duration", "-1 h"],
      USAGE, "sweep", "--duration: '-1 h' is out of range"),
     ("sweep-scheduler", ["sweep", str(REPO / "scenarios" / "sweeps" / "paper-grid.toml"), "--scheduler", "http:/x"],
@@ -161,16 +168,20 @@ CASES = [
     ("hil-speed-nan", ["hil", S3, "--speed", "nan", "--out", "{out}", *MAVLINK], USAGE, "hil", "--speed"),
     ("hil-speed-negative", ["hil", S3, "--speed", "-1", "--out", "{out}", *MAVLINK], USAGE, "hil", "--speed"),
     ("hil-window-zero", ["hil", S3, "--window", "0", "--out", "{out}", *MAVLINK], USAGE, "hil", "--window"),
-    ("hil-inject-kind", ["hil", S3, "--inject", "explode@5", "--out", "{out}", *MAVLINK], USAGE, "hil", "unknown fault"),
+    ("hil-inject-kind", ["hil", S3, "--inject", "explode@5", "--out", "{out}", *MAVLINK], USAGE, "hil",
+     "unknown fault"),
     ("hil-inject-beyond", ["hil", S3, "--duration", "10 s", "--inject", "drop-imu:5@999", "--out", "{out}", *MAVLINK],
      USAGE, "hil", "beyond the run's 1000 samples"),
-    ("hil-inject-late-nan", ["hil", S3, "--duration", "10 s", "--inject", "late-imu:nan@10", "--out", "{out}", *MAVLINK],
+    ("hil-inject-late-nan",
+     ["hil", S3, "--duration", "10 s", "--inject", "late-imu:nan@10", "--out", "{out}", *MAVLINK],
      USAGE, "hil", "[0, 60] s"),
-    ("hil-can-bogus", ["hil", S3, "--can", "bogus", "--out", "{out}", *MAVLINK], USAGE, "hil", "'udp' or 'socketcan:IFNAME'"),
+    ("hil-can-bogus", ["hil", S3, "--can", "bogus", "--out", "{out}", *MAVLINK], USAGE, "hil",
+     "'udp' or 'socketcan:IFNAME'"),
     ("hil-can-socketcan", ["hil", S3, "--duration", "1 s", "--can", CAN_CASE[0], "--out", "{out}", *MAVLINK],
      ENVIRONMENT, "hil", CAN_CASE[1]),
     ("hil-mavlink", ["hil", S3, "--mavlink", "tcp:somewhere", "--out", "{out}"], USAGE, "hil", "udpin:HOST:PORT"),
-    ("hil-duration", ["hil", S3, "--duration", "-5 min", "--out", "{out}", *MAVLINK], USAGE, "hil", "allowed: (0, 30] d"),
+    ("hil-duration", ["hil", S3, "--duration", "-5 min", "--out", "{out}", *MAVLINK], USAGE, "hil",
+     "allowed: (0, 30] d"),
     # calibrate
     ("calibrate-missing-plan", ["calibrate", "{dir}/nowhere.toml", "--out", "{out}/c.toml"], USAGE, "calibrate",
      "no such calibration plan file"),
@@ -190,7 +201,8 @@ CASES = [
     ("calibrate-seed", ["calibrate", PLAN6, "--out", "{out}/c.toml", "--seed", "x"], USAGE, "calibrate", "--seed"),
     # analyze, more
     ("oa-bias-apples", ["analyze", "oa", "--bias", "3 apples"], USAGE, "analyze oa", "neither an acceleration"),
-    ("optimise-objective", ["analyze", "optimise", "--objective", "speed"], USAGE, "analyze optimise", "invalid choice"),
+    ("optimise-objective", ["analyze", "optimise", "--objective", "speed"], USAGE, "analyze optimise",
+     "invalid choice"),
     # motion-definition scenarios
     ("check-motion-missing", ["scenario", "check", "{motion_missing}"], USAGE, "scenario check", "no such motion file"),
     ("check-motion-step", ["scenario", "check", "{motion_step}"], USAGE, "scenario check",
@@ -209,7 +221,8 @@ CASES = [
     ("plot-not-errors", ["plot", "{nav_csv}"], USAGE, "plot", "not an error table: no column dPe_m, dPn_m"),
     ("plot-garbage", ["plot", "{garbage_csv}"], USAGE, "plot", "not a readable CSV table"),
     ("plot-format", ["plot", "{errors_csv}", "--out", "{dir}/e.txt"], USAGE, "plot", "unknown figure format '.txt'"),
-    ("plot-out-under-file", ["plot", "{errors_csv}", "--out", "{a_file}/e.png"], USAGE, "plot", "is a file, not a folder"),
+    ("plot-out-under-file", ["plot", "{errors_csv}", "--out", "{a_file}/e.png"], USAGE, "plot",
+     "is a file, not a folder"),
     ("plot-out-is-folder", ["plot", "{errors_csv}", "--out", "{dir}"], USAGE, "plot", "unknown figure format"),
     ("plot-nothing", ["plot"], USAGE, "plot", "required: RUN_DIR"),
     # replay
@@ -218,7 +231,8 @@ CASES = [
     ("replay-folder", ["replay", "{dir}", "--scenario", S3], USAGE, "replay", "is a folder, not a log"),
     ("replay-type", ["replay", "{a_file}", "--scenario", S3], USAGE, "replay", "unknown log type"),
     ("replay-no-gyro", ["replay", "{log_no_gyro}", "--scenario", S3], USAGE, "replay", "no column gyro_1_<unit>"),
-    ("replay-mixed-units", ["replay", "{log_mixed}", "--scenario", S3], USAGE, "replay", "gyro columns in different units"),
+    ("replay-mixed-units", ["replay", "{log_mixed}", "--scenario", S3], USAGE, "replay",
+     "gyro columns in different units"),
     ("replay-not-a-number", ["replay", "{log_text}", "--scenario", S3], USAGE, "replay",
      "column 'gyro_2_degps': 'zero' on data row 1 is not a number"),
     ("replay-gap", ["replay", "{log_gap}", "--scenario", S3], USAGE, "replay", "data row 3: time_s jumps by 0.03 s"),
@@ -248,7 +262,8 @@ def _run(argv: list[str], cwd: Path, **kwargs) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.parametrize("argv, code, command, fragment", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
-def test_bad_input_is_one_line_with_the_documented_exit_code_and_nothing_written(tmp_path, argv, code, command, fragment):
+def test_bad_input_is_one_line_with_the_documented_exit_code_and_nothing_written(tmp_path, argv, code, command,
+                                                                                 fragment):
     files = {name: tmp_path / (v[0] if isinstance(v, tuple) else f"{name}.toml") for name, v in FILES.items()}
     for name, path in files.items():
         path.write_bytes(FILES[name][1] if isinstance(FILES[name], tuple) else FILES[name])
@@ -368,7 +383,8 @@ def test_a_port_in_use_is_one_line_naming_it_and_exit_3(tmp_path):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
         taken.bind(("127.0.0.1", 0))
         address = f"udpin:127.0.0.1:{taken.getsockname()[1]}"
-        proc = _run(["hil", S3, "--duration", "1 s", "--mavlink", address, "--out", str(tmp_path / "out")], cwd=tmp_path)
+        proc = _run(["hil", S3, "--duration", "1 s", "--mavlink", address, "--out", str(tmp_path / "out")],
+                    cwd=tmp_path)
     assert proc.returncode == ENVIRONMENT
     port = address.rsplit(":", 1)[1]
     assert proc.stderr == (f"rins hil: --mavlink {address}: port {port} is in use (choose a free one with --mavlink "

@@ -89,7 +89,8 @@ def _tree(tmp_path: Path, makefile: str | None) -> tuple[Path, Path]:
 def test_a_library_older_than_the_core_is_rebuilt_with_make(tmp_path, monkeypatch):
     monkeypatch.delenv("RINS_LIB", raising=False)
     root, lib = _tree(tmp_path, "lib:\n\techo rebuilt > build/librins.so\n")
-    assert core.stale_because(lib, root) == f"{lib} is older than firmware/include/rins/rins_nav.h, firmware/src/core/rins_nav.c"
+    assert core.stale_because(lib, root) == (f"{lib} is older than firmware/include/rins/rins_nav.h, "
+                                             "firmware/src/core/rins_nav.c")
     assert core.ensure_library(lib, root) == lib
     assert lib.read_text() == "rebuilt\n" and core.stale_because(lib, root) is None
 

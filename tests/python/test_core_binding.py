@@ -100,7 +100,8 @@ def test_batch_run_is_chunk_invariant():
     accel += np.round(rng.normal(0, 500, accel.shape))
     one = core.Navigator(cfg).run(gyro, accel, enc, output_every=7).solutions
     nav = core.Navigator(cfg)
-    parts = [nav.run(gyro[a:b], accel[a:b], enc[a:b], output_every=7).solutions for a, b in ((0, 333), (333, 334), (334, 1000))]
+    parts = [nav.run(gyro[a:b], accel[a:b], enc[a:b], output_every=7).solutions
+             for a, b in ((0, 333), (333, 334), (334, 1000))]
     chunked = np.concatenate(parts)
     assert one.shape == chunked.shape == (1000 // 7,)
     assert one.tobytes() == chunked.tobytes()
@@ -163,8 +164,10 @@ def test_ill_conditioned_calibration_matrix_is_refused_naming_the_field():
     [
         (lambda c: setattr(c, "startup", 3), "startup", None, "self-align"),
         (lambda c: setattr(c.alignment, "coarse_time_s", 5.0), "alignment.coarse_time_s", None, "[10, 3600] s"),
-        (lambda c: setattr(c.alignment, "filter_period_s", 0.015), "alignment.filter_period_s", None, "whole number of steps"),
-        (lambda c: c.alignment.gyro.random_walk.__setitem__(2, -1.0), "alignment.gyro.random_walk_rad_sqrt_s", 2, "rad/sqrt(s)"),
+        (lambda c: setattr(c.alignment, "filter_period_s", 0.015), "alignment.filter_period_s", None,
+         "whole number of steps"),
+        (lambda c: c.alignment.gyro.random_walk.__setitem__(2, -1.0), "alignment.gyro.random_walk_rad_sqrt_s", 2,
+         "rad/sqrt(s)"),
         (lambda c: setattr(c.alignment, "measurements", 4), "alignment.measurements", None, "zero displacement"),
     ],
 )

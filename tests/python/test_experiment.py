@@ -53,7 +53,8 @@ def test_json_table_has_every_key_for_every_scheme(short_experiment):
     table = json.loads(json_path.read_text())
     assert [e["scheme"] for e in table] == [experiment.SCHEME_TITLES[s] for s in experiment.SCHEMES]
     for entry in table:
-        for key in ("scheme", "dVe_max_mps", "dVn_max_mps", "dPe_max_nmi", "dPn_max_nmi", "paper", *experiment.ATTITUDE_KEYS):
+        for key in ("scheme", "dVe_max_mps", "dVn_max_mps", "dPe_max_nmi", "dPn_max_nmi", "paper",
+                    *experiment.ATTITUDE_KEYS):
             assert key in entry
         assert set(entry["paper"]) == {"dVe_max_mps", "dVn_max_mps", "dPe_max_nmi", "dPn_max_nmi"}
         assert entry["monte_carlo"]["runs"] == 2
@@ -61,7 +62,8 @@ def test_json_table_has_every_key_for_every_scheme(short_experiment):
         assert all(np.isfinite(entry[k]) and entry[k] >= 0 for k in experiment.TABLE_KEYS)
     # the paper's Table 2, typed in from the paper
     orth = table[0]["paper"]
-    assert (orth["dVe_max_mps"], orth["dVn_max_mps"], orth["dPe_max_nmi"], orth["dPn_max_nmi"]) == (1.95, 1.91, 5.06, 7.32)
+    paper_values = (1.95, 1.91, 5.06, 7.32)
+    assert (orth["dVe_max_mps"], orth["dVn_max_mps"], orth["dPe_max_nmi"], orth["dPn_max_nmi"]) == paper_values
     assert "Orthogonal scheme" in stdout
 
 

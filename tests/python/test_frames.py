@@ -42,13 +42,16 @@ def test_heading_pitch_roll_mean_what_they_say():
     right = np.array([1.0, 0.0, 0.0])
     np.testing.assert_allclose(dcm_b_n_from_euler(0, 0, 90 * D) @ forward, [1, 0, 0], atol=1e-15)  # heading east
     np.testing.assert_allclose(dcm_b_n_from_euler(0, 0, 180 * D) @ forward, [0, -1, 0], atol=1e-15)  # south
-    np.testing.assert_allclose(dcm_b_n_from_euler(0, 30 * D, 0) @ forward, [0, math.cos(30 * D), 0.5], atol=1e-15)  # nose up
-    np.testing.assert_allclose(dcm_b_n_from_euler(20 * D, 0, 0) @ right, [math.cos(20 * D), 0, -math.sin(20 * D)], atol=1e-15)  # right wing down
+    np.testing.assert_allclose(dcm_b_n_from_euler(0, 30 * D, 0) @ forward, [0, math.cos(30 * D), 0.5],
+                               atol=1e-15)  # nose up
+    np.testing.assert_allclose(dcm_b_n_from_euler(20 * D, 0, 0) @ right, [math.cos(20 * D), 0, -math.sin(20 * D)],
+                               atol=1e-15)  # right wing down
 
 
 def test_c_core_and_host_agree_on_euler(lib):
     rng = np.random.default_rng(7)
-    for roll, pitch, yaw in zip(rng.uniform(-math.pi, math.pi, 50), rng.uniform(-1.5, 1.5, 50), rng.uniform(-math.pi, math.pi, 50)):
+    for roll, pitch, yaw in zip(rng.uniform(-math.pi, math.pi, 50), rng.uniform(-1.5, 1.5, 50),
+                                rng.uniform(-math.pi, math.pi, 50)):
         c = np.array(lib.rins_dcm_enu_from_euler(roll, pitch, yaw).m)
         np.testing.assert_allclose(c, dcm_b_n_from_euler(roll, pitch, yaw), atol=2e-15)
         r2, p2, y2 = euler_from_dcm_b_n(c)

@@ -56,7 +56,8 @@ def assert_navigation_equals_sil(stream, sil: dict[int, np.void], count: int) ->
     assert len(att) == len(pos) == len(quat) == len(local) == count
     for m in att:
         t = sil[m.time_boot_ms]
-        assert (np.float32(m.roll), np.float32(m.pitch), np.float32(m.yaw)) == (t["roll_rad"], t["pitch_rad"], t["yaw_rad"])
+        assert (np.float32(m.roll), np.float32(m.pitch), np.float32(m.yaw)) == (t["roll_rad"], t["pitch_rad"],
+                                                                                t["yaw_rad"])
         assert np.float32(m.yawspeed) == t["yaw_rate_rad_s"]
     for m in quat:
         t = sil[m.time_boot_ms]
@@ -64,10 +65,12 @@ def assert_navigation_equals_sil(stream, sil: dict[int, np.void], count: int) ->
     for m in pos:
         t = sil[m.time_boot_ms]
         assert (m.lat, m.lon, m.alt, m.relative_alt, m.vx, m.vy, m.vz, m.hdg) == (
-            t["lat_e7"], t["lon_e7"], t["alt_mm"], t["relative_alt_mm"], t["vx_cm_s"], t["vy_cm_s"], t["vz_cm_s"], t["heading_cdeg"])
+            t["lat_e7"], t["lon_e7"], t["alt_mm"], t["relative_alt_mm"], t["vx_cm_s"], t["vy_cm_s"], t["vz_cm_s"],
+            t["heading_cdeg"])
     for m in local:
         t = sil[m.time_boot_ms]
-        assert (np.float32(m.x), np.float32(m.y), np.float32(m.vx), np.float32(m.vy)) == (t["x_m"], t["y_m"], t["vx_m_s"], t["vy_m_s"])
+        assert (np.float32(m.x), np.float32(m.y), np.float32(m.vx), np.float32(m.vy)) == (t["x_m"], t["y_m"],
+                                                                                          t["vx_m_s"], t["vy_m_s"])
 
 
 def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit(ten_minute_sil):
@@ -84,7 +87,8 @@ def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit(ten_minute_s
     # the other telemetry is there too
     for kind in ("HEARTBEAT", "SYS_STATUS", "HIGHRES_IMU", "NAMED_VALUE_FLOAT", "STATUSTEXT", "ESTIMATOR_STATUS"):
         assert r.stream.of_type(kind), kind
-    assert {m.flags for m in r.stream.of_type("ESTIMATOR_STATUS")} == {1 | 2 | 8 | 16}  # attitude given: good from the start
+    # attitude given: good from the start
+    assert {m.flags for m in r.stream.of_type("ESTIMATOR_STATUS")} == {1 | 2 | 8 | 16}
     hb = r.stream.of_type("HEARTBEAT")[-1]
     assert hb.get_srcComponent() == 1 and hb.type == 11 and hb.autopilot == 0  # AUTOPILOT1, SURFACE_BOAT, GENERIC
     assert hb.system_status == 3  # STANDBY: the run has ended
@@ -105,7 +109,8 @@ def test_ten_minutes_over_udp_lose_nothing_and_equal_sil_to_the_bit(ten_minute_s
         ("malformed-frame@400", "malformed_frames", 1, 0x0080, "malformed CAN frame"),
     ],
 )
-def test_each_injected_fault_is_detected_counted_flagged_announced_and_survived(fault, counter, expected, fault_bit, text):
+def test_each_injected_fault_is_detected_counted_flagged_announced_and_survived(fault, counter, expected, fault_bit,
+                                                                                text):
     s = paper(20.0)
     r = run_hil(s, HilOptions(can_log=False, injections=[parse_injection(fault)], keep_telemetry=True))
     fw = r.firmware
@@ -180,10 +185,12 @@ def test_mavlink_parameters_and_commands(tmp_path):
         assert values["ALN_MODE"] == 0.0 and values["ALN_COARSE_S"] == 120.0  # the core's default plan, GIVEN
         assert values["ROT_RATE_DPS"] == pytest.approx(6.0) and values["ROT_SCHEME"] == 1.0
         mon.send(mavlink2.MAVLink_param_set_message(1, 1, b"TEL_ATT_HZ", 5.0, 9), fw)
-        assert mon.wait_for("PARAM_VALUE", predicate=lambda m: m.param_id == "TEL_ATT_HZ" and m.param_value == 5.0) is not None
+        assert mon.wait_for("PARAM_VALUE",
+                            predicate=lambda m: m.param_id == "TEL_ATT_HZ" and m.param_value == 5.0) is not None
         mon.send(mavlink2.MAVLink_param_set_message(1, 1, b"ROT_SCHEME", 7.0, 9), fw)  # out of range
         assert mon.wait_for("STATUSTEXT", predicate=lambda m: "out of range" in m.text) is not None
-        assert mon.wait_for("PARAM_VALUE", predicate=lambda m: m.param_id == "ROT_SCHEME" and m.param_value == 1.0) is not None
+        assert mon.wait_for("PARAM_VALUE",
+                            predicate=lambda m: m.param_id == "ROT_SCHEME" and m.param_value == 1.0) is not None
         # stop the rotation: accepted, announced, and a STOP command goes out on CAN at the next step
         mon.send(mavlink2.MAVLink_command_long_message(1, 1, 31010, 0, 0, 0, 0, 0, 0, 0, 0), fw)
         ack = mon.wait_for("COMMAND_ACK", predicate=lambda m: m.command == 31010)
@@ -217,7 +224,8 @@ def test_bad_firmware_configuration_names_the_field(tmp_path):
     assert proc.returncode == 2 and "loopback" in proc.stderr
     conf = tmp_path / "fw.conf"
     conf.write_text("step_s = 0.01\nrotation.schem = continuous\n")
-    proc = subprocess.run([str(FW), "--can", "udp:127.0.0.1:0:1", "--config", str(conf)], capture_output=True, text=True, timeout=10)
+    proc = subprocess.run([str(FW), "--can", "udp:127.0.0.1:0:1", "--config", str(conf)], capture_output=True,
+                          text=True, timeout=10)
     assert proc.returncode == 2 and f"{conf}:2: rotation.schem: unknown key" in proc.stderr
 
 
@@ -265,7 +273,8 @@ def test_self_aligned_hil_run_equals_sil_to_the_bit():
         t = m.time_usec / 1e6
         filter_running = 30.0 <= t < 90.0
         assert x["phase"] == (core.PHASE_COARSE if t < 30 else core.PHASE_FINE if t < 90 else core.PHASE_NAV)
-        assert m.flags == (128 if t < 90.0 else 1 | 2 | 8 | 16)  # CONST_POS_MODE aligning; then attitude, velocity, position
+        # CONST_POS_MODE aligning; then attitude, velocity, position
+        assert m.flags == (128 if t < 90.0 else 1 | 2 | 8 | 16)
         measured = filter_running and t > 30.0  # an update has been made
         ratio = np.float32(x["velocity_innovation_sigmas"] / 5.0) if measured else np.float32(0.0)
         assert np.float32(m.vel_ratio) == ratio and m.pos_horiz_ratio == 0.0  # zero velocity only
@@ -358,8 +367,9 @@ def test_an_ill_conditioned_calibration_is_refused_naming_the_field():
                            "-s", "gyro.measurement_matrix=0,1,0, 0,0,0.001, -1,0,0"],
                           capture_output=True, text=True, timeout=10)
     assert proc.returncode == 2
-    assert proc.stderr.strip() == (f"rins-fw: invalid configuration: gyro.measurement_matrix: ill-conditioned, condition "
-                                   f"number 1000; allowed: condition number kappa_2 <= {core.condition_limit():.1f} "
+    assert proc.stderr.strip() == ("rins-fw: invalid configuration: gyro.measurement_matrix: ill-conditioned, "
+                                   "condition number 1000; allowed: "
+                                   f"condition number kappa_2 <= {core.condition_limit():.1f} "
                                    "(a calibrated matrix must be well conditioned)")
 
 

@@ -76,8 +76,8 @@ def test_attach_without_a_device_says_so(tmp_path):
 def test_ctrl_c_stops_the_firmware_and_keeps_what_the_run_has(tmp_path):
     out = tmp_path / "hil"
     proc = subprocess.Popen([sys.executable, "-m", "rins", "hil", str(REPO / "scenarios" / "paper" / "scheme3.toml"),
-                             "--duration", "2 h", "--speed", "20", "--out", str(out), "--no-progress", "--can-log", "gz",
-                             "--mavlink", "udpin:127.0.0.1:0"],
+                             "--duration", "2 h", "--speed", "20", "--out", str(out), "--no-progress",
+                             "--can-log", "gz", "--mavlink", "udpin:127.0.0.1:0"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO,
                             # SIGINT back to its default, whatever this process inherited (a background
                             # job ignores it, and so would Python and the run: test_cli_contract's rule)

@@ -167,7 +167,8 @@ def test_oa_counts_the_runs_behind_each_level_mean_and_calls_a_tie_a_tie():
         assert eq8.best_levels_deg["U"][beta] is None and eq8.ties["U"][beta] == list(design.LEVELS_DEG)
     assert "alpha1 = alpha2 = alpha3 > beta1 = beta2 = beta3" in design.format_orthogonal_experiment(eq8, "eq8")
     # the installation is as singular under either model: Eq. 8 merely still has a value there
-    assert eq8.singular_runs == [1, 6, 11, 16, 21] and all(math.isfinite(eq8.runs[i - 1]["N"]) for i in eq8.singular_runs)
+    assert eq8.singular_runs == [1, 6, 11, 16, 21]
+    assert all(math.isfinite(eq8.runs[i - 1]["N"]) for i in eq8.singular_runs)
     assert "Eq. 8 still gives them values" in design.format_orthogonal_experiment(eq8, "eq8")
 
 

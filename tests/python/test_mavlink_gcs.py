@@ -312,7 +312,8 @@ def test_empty_datagram_and_allow_list(gcs_port):
         allowed.sendto(b"", fw.address)
         allowed.sendto(command.pack(mav), fw.address)
         parser = mavlink2.MAVLink(None)
-        acks = [m for d in _datagrams(allowed, 1.5) for m in parser.parse_buffer(d) or [] if m.get_type() == "COMMAND_ACK"]
+        acks = [m for d in _datagrams(allowed, 1.5) for m in parser.parse_buffer(d) or []
+                if m.get_type() == "COMMAND_ACK"]
         assert len(acks) == 1
         assert not _datagrams(other, 0.5)
     finally:
@@ -395,7 +396,8 @@ def test_hil_routes_a_ground_station_to_the_firmware_during_the_run(tmp_path, gc
     assert results["ack"] is not None and results["ack"].result == 0
     assert f"ground station udp:127.0.0.1:{gcs_port}" in proc.stdout and "0 lost" in proc.stdout
     assert "STATUSTEXT: rotation stopped" in proc.stdout
-    dump = subprocess.run([str(BIN / "mavlogdump.py"), "--types", "COMMAND_LONG,COMMAND_ACK", str(out / "telemetry.tlog")],
+    dump = subprocess.run([str(BIN / "mavlogdump.py"), "--types", "COMMAND_LONG,COMMAND_ACK",
+                           str(out / "telemetry.tlog")],
                           capture_output=True, text=True, timeout=60)
     assert "COMMAND_LONG" in dump.stdout and "COMMAND_ACK" in dump.stdout  # both directions in the tlog
 

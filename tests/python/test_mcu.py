@@ -107,8 +107,8 @@ def test_injected_faults_are_detected_on_the_mcu_as_on_linux(fault):
     # The IMU timeout is wall-clock time: only the late-imu case needs a short
     # one; elsewhere a long one, so that a stall of a loaded machine is no fault.
     late = fault.startswith("late-imu")
-    runs = {target: run_hil(s, HilOptions(can_log=False, target=target, mcu_icount=False, imu_timeout_s=0.3 if late else 5.0,
-                                          keep_telemetry=True,
+    runs = {target: run_hil(s, HilOptions(can_log=False, target=target, mcu_icount=False,
+                                          imu_timeout_s=0.3 if late else 5.0, keep_telemetry=True,
                                           injections=[parse_injection(fault)]))
             for target in ("linux", "mcu")}
     linux, board = runs["linux"], runs["mcu"]
@@ -172,7 +172,8 @@ def test_a_ground_station_reads_and_sets_the_parameters_over_the_tcp_serial_sock
         assert board.wait_for_console("ready:", 10) is not None
         heartbeat = gcs.wait_heartbeat(timeout=10)
         assert heartbeat is not None and heartbeat.get_srcComponent() == 1  # MAV_COMP_ID_AUTOPILOT1
-        assert heartbeat.type == mavutil.mavlink.MAV_TYPE_SURFACE_BOAT and heartbeat.autopilot == mavutil.mavlink.MAV_AUTOPILOT_GENERIC
+        assert heartbeat.type == mavutil.mavlink.MAV_TYPE_SURFACE_BOAT
+        assert heartbeat.autopilot == mavutil.mavlink.MAV_AUTOPILOT_GENERIC
         system, component = heartbeat.get_srcSystem(), heartbeat.get_srcComponent()
         gcs.mav.param_request_list_send(system, component)
         values = {}
@@ -197,9 +198,10 @@ def test_a_ground_station_reads_and_sets_the_parameters_over_the_tcp_serial_sock
 
 def test_mavproxy_reads_and_sets_the_boards_parameters_on_the_tcp_serial_socket(tmp_path):
     """MAVProxy itself (requirements.txt) with `--master=tcp:127.0.0.1:PORT`
-    on UART1, commands typed on its console: it sees the board, fetches all the parameters with the values the host configured,
-    and `param set` changes one on the board (read back with `param fetch`,
-    not from MAVProxy's cache)."""
+    on UART1, commands typed on its console: it sees the board, fetches all
+    the parameters with the values the host configured, and `param set`
+    changes one on the board (read back with `param fetch`, not from
+    MAVProxy's cache)."""
     s = replace(paper(60.0), turntable=replace(paper(60.0).turntable, rate_rad_s=np.radians(4.5)))
     # MAVProxy with no option but the link: the board's HEARTBEAT (component 1,
     # SURFACE_BOAT, GENERIC autopilot) is one it adopts as its vehicle by itself.
@@ -254,7 +256,8 @@ def test_a_bad_configuration_stops_the_board_naming_the_field_and_range():
     assert any("config:2: rotation.schem: unknown key" in line for line in lines), lines
     # 17 significant digits: more than the board reads exactly without strtod (fw_number.h)
     lines = _console_after_boot("step_s = 0.01\nlatitude_rad = 0.017453292519943295\n")
-    assert any("config:2: latitude_rad: a number this target cannot read exactly" in line and "0x1.921fb54442d18p+1" in line
+    assert any("config:2: latitude_rad: a number this target cannot read exactly" in line
+               and "0x1.921fb54442d18p+1" in line
                for line in lines), lines
 
 

@@ -144,7 +144,8 @@ def test_mavlink_ned_becomes_enu():
     from pymavlink.dialects.v20 import common as mavlink2
 
     class Stream:
-        messages = [mavlink2.MAVLink_global_position_int_message(1000, 300000000, 1100000000, 12345, 0, 150, -270, 40, 0),
+        messages = [mavlink2.MAVLink_global_position_int_message(1000, 300000000, 1100000000, 12345, 0,
+                                                                 150, -270, 40, 0),
                     mavlink2.MAVLink_attitude_message(1000, 0.1, -0.2, 2.5, 0, 0, 0)]
 
         def of_type(self, name):

@@ -211,7 +211,8 @@ def test_a_log_with_wrong_columns_names_them(tmp_path, header, rows, fragment):
 def test_a_log_whose_clock_is_not_the_scenarios_rate_names_the_row(tmp_path, times, fragment):
     rows = [f"{t},0,0,0,0,0,1" for t in times]
     path = tmp_path / "gap.csv"
-    path.write_text("time_s,gyro_1_degps,gyro_2_degps,gyro_3_degps,accel_1_g,accel_2_g,accel_3_g\n" + "\n".join(rows) + "\n")
+    header = "time_s,gyro_1_degps,gyro_2_degps,gyro_3_degps,accel_1_g,accel_2_g,accel_3_g"
+    path.write_text(header + "\n" + "\n".join(rows) + "\n")
     with pytest.raises(LogError, match=fragment.replace("(", r"\(").replace(")", r"\)")):
         list(open_imu_log(path, _scenario()).chunks())
 

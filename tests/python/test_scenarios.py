@@ -64,21 +64,26 @@ def _write(tmp_path: Path, text: str, name: str = "case.toml") -> Path:
         ('seed = -1\n', "seed", "an integer in [0,"),
         ('rate = "100 Hz"\n[navigation]\noutput_rate = "3 Hz"\n', "navigation.output_rate", "whole steps"),
         ('[turntable]\nencoder_delay = "20 ms"\n', "turntable.encoder_delay", "one IMU step"),
-        ('[accel]\nalpha = ["0 deg", "0 deg", "0 deg"]\nbeta = ["0 deg", "45 deg", "90 deg"]\n', "accel.alpha/beta", "near-singular"),
-        ('[gyro]\nmisalignment = [["1 arcsec", "0 arcsec", "0 arcsec"], ["0 arcsec", "0 arcsec", "0 arcsec"], ["0 arcsec", "0 arcsec", "0 arcsec"]]\n',
+        ('[accel]\nalpha = ["0 deg", "0 deg", "0 deg"]\nbeta = ["0 deg", "45 deg", "90 deg"]\n', "accel.alpha/beta",
+         "near-singular"),
+        ('[gyro]\nmisalignment = [["1 arcsec", "0 arcsec", "0 arcsec"], ["0 arcsec", "0 arcsec", "0 arcsec"], '
+         '["0 arcsec", "0 arcsec", "0 arcsec"]]\n',
          "gyro.misalignment[0][0]", "diagonal"),
         ('duration = "1 h\n', "(syntax)", "not valid TOML"),
         ('[alignment]\ncoarse_time = "5 s"\n', "alignment.coarse_time", "out of range"),
         ('[alignment]\nfine_time = "1 min"\nfine_min_time = "2 min"\n', "alignment.fine_min_time", "must not exceed"),
         ('[alignment]\nfilter_period = "15 ms"\n', "alignment.filter_period", "whole number of IMU steps"),
-        ('[alignment]\nmeasurement_period = "1.5 s"\n', "alignment.measurement_period", "whole number of filter periods"),
+        ('[alignment]\nmeasurement_period = "1.5 s"\n', "alignment.measurement_period",
+         "whole number of filter periods"),
         ('[alignment]\nmeasurements = "gps"\n', "alignment.measurements", "'displacement'"),
         ('[alignment]\nvelocity_sigma = "0 mm/s"\n', "alignment.velocity_sigma", "out of range"),
         ('[alignment]\ngyro_random_walk = "2 mGal"\n', "alignment.gyro_random_walk", "not angle random walk"),
-        ('[trajectory]\nkind = "ship"\nspeed = "10 kn"\n[alignment]\nmode = "self-align"\n', "alignment.mode", "no net motion"),
+        ('[trajectory]\nkind = "ship"\nspeed = "10 kn"\n[alignment]\nmode = "self-align"\n', "alignment.mode",
+         "no net motion"),
         ('duration = "1 min"\n[alignment]\ncoarse_time = "2 min"\n', "duration", "shorter than the coarse alignment"),
         ('[trajectory]\nsurge_amplitude = "1 m"\n', "trajectory.surge_amplitude", "applies to kind = 'moored' only"),
-        ('[trajectory]\nkind = "moored"\nspeed = "3 kn"\n', "trajectory.speed", "applies to kind = 'ship' or 'motion' only"),
+        ('[trajectory]\nkind = "moored"\nspeed = "3 kn"\n', "trajectory.speed",
+         "applies to kind = 'ship' or 'motion' only"),
         ('[trajectory]\nkind = "moored"\nsway_amplitude = "25 m"\n', "trajectory.sway_amplitude", "[0, 20] m"),
     ],
 )
@@ -126,7 +131,8 @@ def test_base_values_are_inherited_and_overridden(tmp_path):
 
 def test_cli_check_reports_the_error_and_fails(tmp_path, repo):
     path = _write(tmp_path, '[gyro]\nbias = "2 mGal"\n')
-    out = subprocess.run([sys.executable, "-m", "rins", "scenario", "check", str(path)], capture_output=True, text=True, cwd=repo)
+    out = subprocess.run([sys.executable, "-m", "rins", "scenario", "check", str(path)], capture_output=True, text=True,
+                         cwd=repo)
     assert out.returncode == 2
     assert "gyro.bias" in out.stderr and "mGal" in out.stderr
     ok = subprocess.run([sys.executable, "-m", "rins", "scenario", "check", "scenarios/paper/scheme3.toml"],
@@ -141,4 +147,5 @@ def test_units_round_trip():
     assert units.parse("5 ppm", "ratio") == pytest.approx(5e-6)
     assert units.parse("1 nmi", "length") == 1852.0
     assert units.parse("10 kn", "speed") == pytest.approx(1852 / 360)
-    assert units.to_unit(units.parse("3.5 deg/sqrt(h)", "angle_random_walk"), "angle_random_walk", "deg/sqrt(h)") == pytest.approx(3.5)
+    assert units.to_unit(units.parse("3.5 deg/sqrt(h)", "angle_random_walk"), "angle_random_walk",
+                         "deg/sqrt(h)") == pytest.approx(3.5)

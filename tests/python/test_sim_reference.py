@@ -26,8 +26,10 @@ SHIP = TrajectoryConfig(kind="ship", speed_mps=6.0, course_rad=40 * D, roll_ampl
                         pitch_amplitude_rad=3 * D, pitch_period_s=7.0, yaw_amplitude_rad=4 * D, yaw_period_s=15.0,
                         heave_amplitude_m=1.5, heave_period_s=8.0)
 NOISY_GYRO = TriadConfig(alpha_rad=(45 * D, 60 * D, 75 * D), beta_rad=(60 * D, 15 * D, 30 * D), bias=(1e-7,) * 3,
-                         scale_factor=(1e-6, -2e-6, 3e-6), misalignment_rad=((0, 5e-6, -5e-6), (5e-6, 0, 5e-6), (-5e-6, 5e-6, 0)),
-                         noise=(1e-6,) * 3, random_walk=(1e-6,) * 3, bias_instability=(1e-7,) * 3, correlation_time_s=60.0,
+                         scale_factor=(1e-6, -2e-6, 3e-6),
+                         misalignment_rad=((0, 5e-6, -5e-6), (5e-6, 0, 5e-6), (-5e-6, 5e-6, 0)),
+                         noise=(1e-6,) * 3, random_walk=(1e-6,) * 3, bias_instability=(1e-7,) * 3,
+                         correlation_time_s=60.0,
                          lsb=1e-9)
 NOISY_ACCEL = replace(NOISY_GYRO, bias=(2e-5,) * 3, noise=(1e-5,) * 3, bias_instability=(1e-6,) * 3, lsb=1e-7)
 
@@ -104,7 +106,8 @@ SCENARIOS = {
                                                     dwell_s=10.0, rate_rad_s=30 * D, encoder_bias_rad=units.ARCMIN)),
     # 10 Hz at 60 deg/s: the table turns 0.1 rad a step, past the series (Gauss-Legendre at rest)
     "fast-table": Scenario(duration_s=600.0, rate_hz=10.0, gyro=NOISY_GYRO, accel=NOISY_ACCEL,
-                           turntable=TurntableConfig(scheme="continuous", rate_rad_s=60 * D, acceleration_rad_s2=100 * D)),
+                           turntable=TurntableConfig(scheme="continuous", rate_rad_s=60 * D,
+                                                     acceleration_rad_s2=100 * D)),
     # an accelerometer lsb so fine that counts pass int32: saturation
     "saturating": Scenario(duration_s=20.0, gyro=NOISY_GYRO, accel=replace(NOISY_ACCEL, lsb=1e-12),
                            turntable=TurntableConfig(scheme="continuous")),

@@ -87,7 +87,8 @@ class Independent:
 
     def c_s_i(self, t):
         st = self.traj.state(t)
-        return _c_e_i(t) @ _c_n_e(st.latitude_rad, st.longitude_rad) @ st.c_b_n @ np.swapaxes(dcm_b_s(self.theta(t)), -1, -2)
+        c_s_b = np.swapaxes(dcm_b_s(self.theta(t)), -1, -2)
+        return _c_e_i(t) @ _c_n_e(st.latitude_rad, st.longitude_rad) @ st.c_b_n @ c_s_b
 
     def v_i(self, t):
         st = self.traj.state(t)
@@ -148,7 +149,8 @@ def test_trajectory_is_self_consistent(trajectory):
     a, b = traj.state(t - h), traj.state(t + h)
     mid = traj.state(t)
     v_north = (b.latitude_rad - a.latitude_rad) / (2 * h) * (earth.radius_meridian(mid.latitude_rad) + mid.height_m)
-    v_east = (b.longitude_rad - a.longitude_rad) / (2 * h) * (earth.radius_prime_vertical(mid.latitude_rad) + mid.height_m) * np.cos(mid.latitude_rad)
+    v_east = ((b.longitude_rad - a.longitude_rad) / (2 * h)
+              * (earth.radius_prime_vertical(mid.latitude_rad) + mid.height_m) * np.cos(mid.latitude_rad))
     v_up = (b.height_m - a.height_m) / (2 * h)
     np.testing.assert_allclose(np.stack([v_east, v_north, v_up], -1), mid.velocity_enu, atol=1e-6)
     # and the acceleration is the velocity's derivative
@@ -161,7 +163,8 @@ def test_moored_ship_oscillates_about_its_anchor_point():
     t = np.linspace(0.0, 600.0, 6001)
     st = traj.state(t)
     i = s.initial
-    d = earth.position_error_m(st.latitude_rad, st.longitude_rad, st.height_m, i.latitude_rad, i.longitude_rad, i.height_m)
+    d = earth.position_error_m(st.latitude_rad, st.longitude_rad, st.height_m, i.latitude_rad, i.longitude_rad,
+                               i.height_m)
     # surge along the heading (030), sway across it: no net motion, bounded by the amplitudes
     forward = np.array([math.sin(30 * D), math.cos(30 * D)])
     np.testing.assert_allclose(d[:, :2] @ forward, 2.0 * np.sin(2 * np.pi * t / 12.0), atol=1e-6)
@@ -184,7 +187,8 @@ def test_perfect_sensors_ship_1h_closes_within_5m():
 def _noise_only(noise=0.0, random_walk=0.0, gm=0.0, tau=600.0, lsb=1e-12):
     g = TriadConfig(noise=(noise,) * 3, random_walk=(random_walk,) * 3, bias_instability=(gm,) * 3,
                     correlation_time_s=tau, lsb=lsb)
-    return Scenario(duration_s=2000.0, gyro=g, accel=TriadConfig(lsb=1e-9), initial=replace(Scenario().initial, roll_rad=0.0, yaw_rad=0.0))
+    return Scenario(duration_s=2000.0, gyro=g, accel=TriadConfig(lsb=1e-9),
+                    initial=replace(Scenario().initial, roll_rad=0.0, yaw_rad=0.0))
 
 
 def _gyro_rate_errors(s: Scenario) -> np.ndarray:
@@ -235,7 +239,8 @@ def test_bias_instability_is_first_order_gauss_markov():
 
 def test_quantisation_conserves_the_remainder():
     # coarse lsb so quantisation matters; no other errors
-    s = Scenario(duration_s=50.0, turntable=SPIN, gyro=TriadConfig(lsb=1e-6, alpha_rad=(15 * D, 30 * D, 45 * D), beta_rad=(60 * D, 75 * D, 60 * D)),
+    s = Scenario(duration_s=50.0, turntable=SPIN,
+                 gyro=TriadConfig(lsb=1e-6, alpha_rad=(15 * D, 30 * D, 45 * D), beta_rad=(60 * D, 75 * D, 60 * D)),
                  accel=TriadConfig(lsb=1e-4))
     sim = Simulation(s, chunk_steps=777, keep_ideal=True)
     total_counts = np.zeros(3)

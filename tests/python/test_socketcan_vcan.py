@@ -75,7 +75,8 @@ def test_ten_minutes_over_socketcan_vcan0_lose_nothing_and_equal_sil(tmp_path, t
         env = dict(os.environ)
         env["PATH"] = f"{Path(sys.executable).parent}:{env.get('PATH', '')}"
         inner = " ".join(["env", *(f"{k}={v}" for k, v in numba.items()), sys.executable, str(SCRIPT), *args])
-        cmd = [vng, "--disable-kvm", "--memory", "2G", "--cpus", "2", "--rwdir", str(out), "--run", _kernel(), "--", inner]
+        cmd = [vng, "--disable-kvm", "--memory", "2G", "--cpus", "2", "--rwdir", str(out), "--run", _kernel(), "--",
+               inner]
         proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=1500, cwd=REPO)
         where = "VM (virtme-ng, software emulation)"
         if not (out / "vcan_result.json").exists():
@@ -88,10 +89,10 @@ def test_ten_minutes_over_socketcan_vcan0_lose_nothing_and_equal_sil(tmp_path, t
           f"in the guest {len(_cache_files(out / 'numba-cache') - compiled)}; timeline {verdict['timeline']}")
     for name, part in verdict["parts"].items():
         fw, host, bus = part["firmware"], part["host"], part["bus"]
-        print(f"SocketCAN HIL in {where}, {name}: "
-              f"{json.dumps({k: part.get(k) for k in ('samples', 'lost', 'compared', 'mismatches', 'realtime_factor', 'wall_s')})}; "
-              f"candump {bus['candump']}; firmware unknown {fw['unknown_frames']}, host unknown {host['unknown_frames']}, "
-              f"asked for acks {host['ack_requests']}")
+        keys = ("samples", "lost", "compared", "mismatches", "realtime_factor", "wall_s")
+        print(f"SocketCAN HIL in {where}, {name}: {json.dumps({k: part.get(k) for k in keys})}; "
+              f"candump {bus['candump']}; firmware unknown {fw['unknown_frames']}, "
+              f"host unknown {host['unknown_frames']}, asked for acks {host['ack_requests']}")
         assert part["lost"] == 0
         assert fw["imu_missing"] == 0 and fw["imu_duplicate"] == 0 and fw["steps"] == part["samples"]
         assert part["compared"] > 0 and part["mismatches"] == 0

@@ -116,7 +116,8 @@ def test_a_run_that_raises_is_reported_and_the_others_finish(client):
 
     tasks = [Task(f"rins-test-square-{k}", _square_or_fail, (k,)) for k in range(6)]
     run_tasks(client, tasks, done, window=2)
-    assert {k: r for k, (r, e) in results.items() if e is None} == {f"rins-test-square-{k}": k * k for k in (0, 1, 2, 4, 5)}
+    finished = {k: r for k, (r, e) in results.items() if e is None}
+    assert finished == {f"rins-test-square-{k}": k * k for k in (0, 1, 2, 4, 5)}
     error = results["rins-test-square-3"][1]
     assert isinstance(error, ValueError) and "three" in str(error)
 
@@ -138,7 +139,8 @@ def test_a_grid_is_the_product_of_its_levels_rotations_errors_and_seeds(tmp_path
     assert len(combos) == 16
     assert {p.angles_deg["beta2"] for p in points} == {15.0, 25.0}
     # the angles the design leaves alone are the base scenario's (scheme 3: alpha 45/60/75, beta 60/15/30)
-    assert {(p.angles_deg["alpha1"], p.angles_deg["beta1"], p.angles_deg["beta3"]) for p in points} == {(45.0, 60.0, 30.0)}
+    assert {(p.angles_deg["alpha1"], p.angles_deg["beta1"], p.angles_deg["beta3"])
+            for p in points} == {(45.0, 60.0, 30.0)}
     p = points[0]
     assert p.spec.scenario.gyro.beta_rad[1] == pytest.approx(np.radians(15.0), rel=1e-15)
     assert p.spec.scenario.accel.beta_rad[1] == p.spec.scenario.gyro.beta_rad[1]

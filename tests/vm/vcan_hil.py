@@ -107,7 +107,8 @@ def compare(r, sil) -> tuple[int, int]:
     for m in r.stream.of_type("ATTITUDE"):
         t = sil[m.time_boot_ms]
         compared += 1
-        mismatches += (np.float32(m.roll), np.float32(m.pitch), np.float32(m.yaw)) != (t["roll_rad"], t["pitch_rad"], t["yaw_rad"])
+        mismatches += (np.float32(m.roll), np.float32(m.pitch), np.float32(m.yaw)) != (t["roll_rad"], t["pitch_rad"],
+                                                                                       t["yaw_rad"])
     return compared, int(mismatches)
 
 
@@ -143,8 +144,9 @@ def part_bridge(s, sil, out: Path, foreign: int) -> dict:
     fw_log = open("/tmp/rins-fw-bridge.stderr", "w+")  # a file: a pipe nobody reads during the run would fill
     fw = subprocess.Popen([str(FW), "--config", str(conf), "--can", "socketcan:vcan0",
                            "--mavlink", f"udp:127.0.0.1:{mavlink_port}"], stderr=fw_log, text=True)
-    proxy = subprocess.Popen([sys.executable, "-m", "rins.link.can_proxy", "--mode", "cannelloni", "--timeout-us", "2000",
-                              "--host", f"127.0.0.1:{host_port}", "--listen", f"127.0.0.1:{listen_port}",
+    proxy = subprocess.Popen([sys.executable, "-m", "rins.link.can_proxy", "--mode", "cannelloni",
+                              "--timeout-us", "2000", "--host", f"127.0.0.1:{host_port}",
+                              "--listen", f"127.0.0.1:{listen_port}",
                               "--device", "socketcan:vcan0"], stderr=subprocess.PIPE, text=True)
     # under software emulation the proxy takes many seconds to start: its first
     # line says it listens (the firmware repeats its hello meanwhile)

@@ -24,18 +24,22 @@ def check_consistency(s: Scenario, path: Path, flat: dict[str, tuple[Any, str]])
 
     step = s.step_s
     if not abs(s.turntable.encoder_delay_s) < step:
-        raise ScenarioError(origin("turntable.encoder_delay"), "turntable.encoder_delay", f"must lie within (-{step * 1e3:g}, {step * 1e3:g}) ms, one IMU step")
+        raise ScenarioError(origin("turntable.encoder_delay"), "turntable.encoder_delay",
+                            f"must lie within (-{step * 1e3:g}, {step * 1e3:g}) ms, one IMU step")
     if s.navigation.output_rate_hz > s.rate_hz:
-        raise ScenarioError(origin("navigation.output_rate"), "navigation.output_rate", f"must not exceed the IMU rate {s.rate_hz:g} Hz")
+        raise ScenarioError(origin("navigation.output_rate"), "navigation.output_rate",
+                            f"must not exceed the IMU rate {s.rate_hz:g} Hz")
     ratio = s.rate_hz / s.navigation.output_rate_hz
     if abs(ratio - round(ratio)) > 1e-9:
-        raise ScenarioError(origin("navigation.output_rate"), "navigation.output_rate", f"must divide the IMU rate {s.rate_hz:g} Hz into whole steps")
+        raise ScenarioError(origin("navigation.output_rate"), "navigation.output_rate",
+                            f"must divide the IMU rate {s.rate_hz:g} Hz into whole steps")
     if s.turntable.scheme in ("continuous", "reversing") and s.turntable.rate_rad_s == 0.0:
         raise ScenarioError(origin("turntable.rate"), "turntable.rate", "must be non-zero for a rotating scheme")
     for name, triad in (("gyro", s.gyro), ("accel", s.accel)):
         gm_update_s = 1.0
         if any(b > 0 for b in triad.bias_instability) and triad.correlation_time_s < 10 * gm_update_s:
-            raise ScenarioError(origin(f"{name}.correlation_time"), f"{name}.correlation_time", "must be >= 10 s (the Gauss-Markov process is updated at 1 Hz)")
+            raise ScenarioError(origin(f"{name}.correlation_time"), f"{name}.correlation_time",
+                                "must be >= 10 s (the Gauss-Markov process is updated at 1 Hz)")
     from ... import core  # local: the limit is the core's own constant
     from ..installation import condition_number, measurement_matrix  # local: avoid an import cycle
 
@@ -46,7 +50,9 @@ def check_consistency(s: Scenario, path: Path, flat: dict[str, tuple[Any, str]])
         except ValueError:
             kappa = math.inf
         if not kappa <= limit:
-            raise ScenarioError(origin(f"{name}.alpha"), f"{name}.alpha/beta", f"installation is near-singular: condition number {kappa:.3g} > {limit:g} (axes nearly coplanar)")
+            raise ScenarioError(origin(f"{name}.alpha"), f"{name}.alpha/beta",
+                                f"installation is near-singular: condition number {kappa:.3g} > {limit:g} "
+                                "(axes nearly coplanar)")
     if s.duration_s * s.rate_hz < 1:
         problem = duration_problem(s.duration_s, s.rate_hz)
         assert problem is not None  # duration_problem reports any run shorter than one step

@@ -49,8 +49,8 @@ def _read_toml(path: Path, kind: str = "scenario") -> dict[str, Any]:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = data[:exc.start].count(b"\n") + 1
-        raise ScenarioError(str(path), "(encoding)",
-                            f"not UTF-8 text: byte 0x{data[exc.start]:02x} on line {line}; save the file as UTF-8") from None
+        raise ScenarioError(str(path), "(encoding)", f"not UTF-8 text: byte 0x{data[exc.start]:02x} on line {line}; "
+                            "save the file as UTF-8") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -81,7 +81,9 @@ def _merged_raw(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, tuple[Any,
         else:
             if key not in SCHEMA[""]:
                 raise ScenarioError(
-                    str(path), key, f"unknown key; allowed at top level: {', '.join(SCHEMA[''])} and sections {', '.join(s for s in SCHEMA if s)}"
+                    str(path), key,
+                    f"unknown key; allowed at top level: {', '.join(SCHEMA[''])} and sections "
+                    f"{', '.join(s for s in SCHEMA if s)}"
                 )
             if key != "base":
                 flat[key] = (value, str(path))

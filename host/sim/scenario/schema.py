@@ -107,7 +107,8 @@ ANGLE3 = QuantityList("angle", -90 * DEG, 90 * DEG, "deg", 3, 3)
 AZIMUTH3 = QuantityList("angle", -360 * DEG, 360 * DEG, "deg", 3, 3)
 
 
-def _triad_schema(rate_dim: str, rate_unit: str, bias_hi: float, walk_dim: str, walk_unit: str, lsb_dim: str, lsb_unit: str):
+def _triad_schema(rate_dim: str, rate_unit: str, bias_hi: float, walk_dim: str, walk_unit: str, lsb_dim: str,
+                  lsb_unit: str):
     return {
         "alpha": ANGLE3,
         "beta": AZIMUTH3,
