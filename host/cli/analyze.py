@@ -15,7 +15,7 @@ from .progress import progress_bar
 
 def _degrees_in(spec_name: str, what: str):
     """An argparse type: an angle in degrees within the range of a scenario
-    key's spec (host/sim/scenario.py, imported when an angle is given)."""
+    key's spec (host/sim/scenario/schema.py, imported when an angle is given)."""
 
     def convert(text: str) -> float:
         from ..sim import scenario as sc
