@@ -218,14 +218,16 @@ def bench_align() -> None:
     n = gyro.shape[0]
     nav_ns = statistics.median(nav_times) / n * 1e9
     ins_ns = statistics.median(ins_times) / n * 1e9
-    emit("align_step_ns_per_step", ins_ns, f"median of 3 x {n} steps, filter period 1 s; the core alone {nav_ns:.0f} in the same run")
+    emit("align_step_ns_per_step", ins_ns,
+         f"median of 3 x {n} steps, filter period 1 s; the core alone {nav_ns:.0f} in the same run")
     emit("align_kf_ns_per_step", ins_ns - nav_ns, "accumulation per step + predict and 3 updates per second, amortised")
     emit("align_step_over_core_ratio", ins_ns / nav_ns, "goal <= 2")
 
     a = sc.load(REPO / "scenarios" / "alignment" / "paper-rotating.toml")
     t0 = time.perf_counter()
     run_sil(a)
-    emit("align_10min_sil_s", time.perf_counter() - t0, f"{a.duration_s / 60:.0f} simulated minutes at {a.rate_hz:g} Hz")
+    emit("align_10min_sil_s", time.perf_counter() - t0,
+         f"{a.duration_s / 60:.0f} simulated minutes at {a.rate_hz:g} Hz")
 
 
 def bench_sim() -> None:
@@ -355,7 +357,8 @@ def run_pyins(s, simulation_class) -> tuple[float, str]:
                      "pitch": math.degrees(float(pitch)), "heading": math.degrees(float(yaw))}, name=0.0)
     times = np.arange(data.shape[0]) * s.step_s
     # numba compiles on first use: warm it up outside the timing
-    warm = pd.DataFrame(data[:3], index=times[:3], columns=["gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z"])
+    warm = pd.DataFrame(data[:3], index=times[:3],
+                        columns=["gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z"])
     Integrator(pva, with_altitude=False).integrate(compute_increments_from_imu(warm, "increment"))
     gc.collect()
     t0 = time.perf_counter()
@@ -372,7 +375,8 @@ def bench_hil_udp() -> None:
 
     s = paper_scenario(600.0, all_errors=False)
     r = run_hil(s, HilOptions(can_log=False))
-    emit("hil_udp_realtime_factor", r.realtime_factor, f"{r.samples} samples in {r.wall_s:.2f} s, lost {r.lost}; goal >= 500")
+    emit("hil_udp_realtime_factor", r.realtime_factor,
+         f"{r.samples} samples in {r.wall_s:.2f} s, lost {r.lost}; goal >= 500")
 
 
 def bench_hil_mcu() -> None:
@@ -440,8 +444,9 @@ def bench_hil_vcan() -> None:
                 emit("hil_vcan_realtime_factor", "n/a", "no vcan0, and no kernel or vng for a VM")
                 return
             env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}")
-            subprocess.run([str(vng), "--disable-kvm", "--memory", "2G", "--cpus", "2", "--rwdir", tmp, "--run", kernels[-1],
-                            "--", f"{sys.executable} {script} {tmp} --minutes 10"], env=env, capture_output=True, cwd=REPO,
+            subprocess.run([str(vng), "--disable-kvm", "--memory", "2G", "--cpus", "2", "--rwdir", tmp,
+                            "--run", kernels[-1], "--", f"{sys.executable} {script} {tmp} --minutes 10"],
+                           env=env, capture_output=True, cwd=REPO,
                            timeout=1500)
             where = "VM, software emulation (no KVM): far slower than native"
         path = Path(tmp) / "vcan_result.json"

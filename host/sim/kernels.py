@@ -427,7 +427,8 @@ def triad_counts(x, e, bias, sigma, use_noise, noise_state, gm_nodes, gm_first_n
     remainder[0] = r0 - p0
     remainder[1] = r1 - p1
     remainder[2] = r2 - p2
-    noise_state[0], noise_state[1], noise_state[2], noise_state[3], noise_state[4], noise_state[5] = q0, q1, q2, q3, qh, qb
+    noise_state[0], noise_state[1], noise_state[2] = q0, q1, q2
+    noise_state[3], noise_state[4], noise_state[5] = q3, qh, qb
     return saturated
 
 
@@ -468,4 +469,5 @@ def encoder_readings(at_sample, theta, omega, accel, tau, bias, noise_f32, use_n
         if r < 0.0:
             r += counts_per_turn
         out[k] = r * rad_per_count
-    noise_state[0], noise_state[1], noise_state[2], noise_state[3], noise_state[4], noise_state[5] = q0, q1, q2, q3, qh, qb
+    noise_state[0], noise_state[1], noise_state[2] = q0, q1, q2
+    noise_state[3], noise_state[4], noise_state[5] = q3, qh, qb

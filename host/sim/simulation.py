@@ -124,7 +124,8 @@ class Simulation:
         if self._ring and n <= self.chunk_steps:
             arrays = self._ring[self._chunks_made % len(self._ring)]
         self._chunks_made += 1
-        accel_all = np.ascontiguousarray(self.plan.accelerations(first, n + 1), dtype=float)  # one extra: the step after the chunk
+        # one extra: the step after the chunk
+        accel_all = np.ascontiguousarray(self.plan.accelerations(first, n + 1), dtype=float)
         accel = accel_all[:n]
         theta, omega = propagate_from(self.turntable, accel, step, None if arrays is None else
                                       (arrays.theta[: n + 1], arrays.omega[: n + 1], arrays.scratch[:n]))
