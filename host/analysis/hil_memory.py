@@ -54,8 +54,12 @@ def _telemetry_time_s(out: Path) -> float | None:
 def hil_memory(hours: float, out: Path, scenario: Path | None = None, poll_s: float = 0.5) -> dict:
     """Runs the scenario (default: the paper's scheme 3) for `hours` through
     the CLI and returns its exit code, stdout, stderr and the samples
-    [(simulated h, tree RSS MB)], the tree's peak (the sum of each process's
-    own peak: an upper bound) and the largest single process's peak."""
+    [(simulated h, tree RSS MB)], the tree's peak and the largest single
+    process's peak.  The tree's peak is the largest, over the samples, of
+    the sum of the live processes' own peaks (VmHWM): an upper bound of what
+    the processes alive together held.  (Summed over every process ever
+    seen, it would count a short-lived child -- seen more often the slower
+    the machine -- as if it lived beside the rest all run long.)"""
     scenario = scenario or REPO / "scenarios" / "paper" / "scheme3.toml"
     cmd = [sys.executable, "-m", "rins", "hil", str(scenario), "--duration", f"{hours:g} h", "--speed", "0",
            "--out", str(out), "--no-progress", "--mavlink", "udpin:127.0.0.1:0"]
@@ -63,12 +67,15 @@ def hil_memory(hours: float, out: Path, scenario: Path | None = None, poll_s: fl
         proc = subprocess.Popen(cmd, stdout=stdout, stderr=err, cwd=REPO)
         samples: list[tuple[float, float]] = []
         peaks: dict[int, float] = {}
+        tree_peak = 0.0
         while proc.poll() is None:
-            total = 0.0
+            total = live_peaks = 0.0
             for pid in _descendants(proc.pid):
                 st = _status_mb(pid)
                 total += st.get("VmRSS", 0.0)
+                live_peaks += st.get("VmHWM", 0.0)
                 peaks[pid] = max(peaks.get(pid, 0.0), st.get("VmHWM", 0.0))
+            tree_peak = max(tree_peak, live_peaks)
             t = _telemetry_time_s(out)
             if t is not None:
                 samples.append((t / 3600.0, total))
@@ -76,7 +83,7 @@ def hil_memory(hours: float, out: Path, scenario: Path | None = None, poll_s: fl
         stdout.seek(0)
         err.seek(0)
         return {"exit_code": proc.returncode, "stdout": stdout.read(), "stderr": err.read(), "samples": samples,
-                "peak_mb": sum(peaks.values()), "largest_process_peak_mb": max(peaks.values(), default=0.0)}
+                "peak_mb": tree_peak, "largest_process_peak_mb": max(peaks.values(), default=0.0)}
 
 
 def growth_mb_per_h(samples: list[tuple[float, float]], from_h: float = 1.0) -> tuple[float, float]:
