@@ -6,7 +6,8 @@
     core_instructions_per_step  the same core under valgrind's callgrind (if valgrind is installed): instructions
                               of rins_sil_run per step over the first 100000 steps, repeatable where ns are noisy
     sim_imu_ns_per_sample     simulator: 24 h at 100 Hz of non-orthogonal IMU counts, every error on
-    sim_imu_speedup_vs_numpy  its numpy implementation (rins.sim.reference, same counts) over the compiled one, same run
+    sim_imu_speedup_vs_numpy  its numpy implementation (rins.sim.reference) over the compiled one, each on its own, on
+                              the first 24 chunks (20 min), their counts checked equal
     sil_24h_100hz_s           the whole SIL pipeline, one 24 h 100 Hz scenario (IMU with all errors -> core -> errors),
                               the simulator's chunk k+1 in one thread while the core runs chunk k in another
     pyins_24h_100hz_s         the same IMU data integrated by pyins (PyPI python-ins), in the same run
@@ -53,6 +54,7 @@ Set RINS_BENCH_SKIP to a comma-separated list of names to leave out
 from __future__ import annotations
 
 import gc
+import hashlib
 import json
 import math
 import os
@@ -238,32 +240,50 @@ def bench_sim() -> None:
     t0 = time.perf_counter()
     Simulation(replace(s, duration_s=1.0)).chunk(1, 100)  # numba: load the kernels (or compile them, once)
     warm_s = time.perf_counter() - t0
-    # The two implementations chunk by chunk in turn, so that both see the
-    # same load of the machine; process CPU time too (all threads), which a
-    # loaded machine disturbs less than the wall clock.
-    # (the compiled one recycling its arrays, as the SIL pipeline has it)
-    sims = [Simulation(s, chunk_steps=50_000, recycle=1), reference.Simulation(s, chunk_steps=50_000)]
-    wall: list[list[float]] = [[], []]
-    cpu: list[list[float]] = [[], []]
-    total = 0.0
-    k = 1
-    while k <= s.n_steps:
-        n = min(50_000, s.n_steps - k + 1)
-        for i, sim in enumerate(sims):
+    # Each implementation on its own (taking chunks of the other in turn
+    # between its own put the numpy one's fresh arrays and threads in the
+    # compiled one's caches and page tables: it read up to 1.7x slower):
+    # the compiled one over the whole 24 h, recycling its arrays as the SIL
+    # pipeline has it; then the numpy reference over the first chunks, whose
+    # counts are checked equal to the compiled one's.  Process CPU time too
+    # (all threads), which a loaded machine disturbs less than the wall clock.
+    compared_chunks = 24
+
+    def timed(sim, chunks: int) -> tuple[list[float], list[float], list[str], float]:
+        wall: list[float] = []
+        cpu: list[float] = []
+        digests: list[str] = []
+        total = 0.0
+        k = 1
+        while k <= s.n_steps and len(wall) < chunks:
+            n = min(50_000, s.n_steps - k + 1)
             t0, c0 = time.perf_counter(), time.process_time()
-            sim.chunk(k, n)
+            c = sim.chunk(k, n)
             elapsed = time.perf_counter() - t0
-            wall[i].append(elapsed / n)
-            cpu[i].append((time.process_time() - c0) / n)
-            total += elapsed if i == 0 else 0.0
-        k += n
-    ns, ns_numpy = (statistics.median(t) * 1e9 for t in wall)
-    cpu_ns, cpu_ns_numpy = (statistics.median(t) * 1e9 for t in cpu)
-    emit("sim_imu_ns_per_sample", ns, f"median over chunks of 50000; mean {total / s.n_steps * 1e9:.0f}; "
-         f"CPU {cpu_ns:.0f} ns/sample over its threads; kernels ready in {warm_s:.1f} s; goal <= 60")
-    emit("sim_imu_speedup_vs_numpy", ns_numpy / ns,
-         f"numpy reference {ns_numpy:.0f} ns/sample (median, CPU {cpu_ns_numpy:.0f}), same counts; "
-         f"CPU ratio {cpu_ns_numpy / cpu_ns:.1f}")
+            total += elapsed
+            wall.append(elapsed / n)
+            cpu.append((time.process_time() - c0) / n)
+            if len(digests) < compared_chunks:
+                digests.append(hashlib.sha256(c.gyro_counts.tobytes() + c.accel_counts.tobytes()
+                                              + c.encoder_rad.tobytes()).hexdigest())
+            k += n
+        return wall, cpu, digests, total
+
+    wall, cpu, digests, total = timed(Simulation(s, chunk_steps=50_000, recycle=1), s.n_steps)
+    wall_numpy, cpu_numpy, digests_numpy, _ = timed(reference.Simulation(s, chunk_steps=50_000), compared_chunks)
+    if digests_numpy != digests[:compared_chunks]:
+        raise RuntimeError("the compiled simulator's counts differ from the numpy reference's")
+    ns, cpu_ns = statistics.median(wall) * 1e9, statistics.median(cpu) * 1e9
+    ns_first = statistics.median(wall[:compared_chunks]) * 1e9
+    cpu_ns_first = statistics.median(cpu[:compared_chunks]) * 1e9
+    ns_numpy, cpu_ns_numpy = statistics.median(wall_numpy) * 1e9, statistics.median(cpu_numpy) * 1e9
+    emit("sim_imu_ns_per_sample", ns, f"median over {len(wall)} chunks of 50000 (24 h); mean "
+         f"{total / s.n_steps * 1e9:.0f}; CPU {cpu_ns:.0f} ns/sample over its threads; kernels ready "
+         f"in {warm_s:.1f} s; goal <= 60")
+    emit("sim_imu_speedup_vs_numpy", ns_numpy / ns_first,
+         f"numpy reference {ns_numpy:.0f} ns/sample (median, CPU {cpu_ns_numpy:.0f}) over the first "
+         f"{compared_chunks} chunks, the compiled one {ns_first:.0f} over the same; counts equal (sha256); "
+         f"CPU ratio {cpu_ns_numpy / cpu_ns_first:.1f}")
 
 
 def bench_sil_and_pyins() -> None:
