@@ -4,9 +4,9 @@ truth (or the scenario's, for logs recorded from this simulator).
 
 The scenario describes the unit (installation, lsb, rate, what the
 navigation is told) and where it starts ([initial], [alignment]); the log
-gives the samples.  Running the log through the firmware over the HIL link
-(--firmware) is not done yet: the HIL run object is being reworked
-(docs/outputs.md says what is left).
+gives the samples.  The same log through the firmware over the HIL link
+(`rins replay --firmware`): host/link/hil/replay.py, with the same
+initial_encoder_rad and the same truth rule.
 """
 
 from __future__ import annotations
@@ -28,6 +28,21 @@ from .sim.trajectory import make_trajectory
 TRUTH_SOURCES = ("log", "scenario", "none")
 
 
+def initial_encoder_rad(scenario: Scenario, log: ImuLog, truth: str) -> float:
+    """The turntable's reading the navigation starts from: a log of this
+    simulator (truth "scenario") starts where the simulator does, the
+    table's reading at t = 0 before the first step's motion; any other log
+    at its own first reading."""
+    return Simulation(scenario).initial_encoder_rad if truth == "scenario" else log.initial_encoder_rad
+
+
+def check_truth(log: ImuLog, truth: str) -> None:
+    if truth not in TRUTH_SOURCES:
+        raise ValueError(f"truth {truth!r}: allowed {', '.join(TRUTH_SOURCES)}")
+    if truth == "log" and not log.has_truth:
+        raise ValueError(f"{log.path}: the log has no truth columns")
+
+
 @dataclass
 class ReplayResult:
     steps: int
@@ -44,16 +59,10 @@ def replay(scenario: Scenario, log: ImuLog, recorder: RunRecorder, truth: str = 
     columns; "scenario": the log was recorded from this simulator and
     scenario, e.g. rins hil's can.log, so the truth and the turntable's
     reading at t = 0 are the scenario's; "none")."""
-    if truth not in TRUTH_SOURCES:
-        raise ValueError(f"truth {truth!r}: allowed {', '.join(TRUTH_SOURCES)}")
-    if truth == "log" and not log.has_truth:
-        raise ValueError(f"{log.path}: the log has no truth columns")
+    check_truth(log, truth)
     step_s = scenario.step_s
     every = max(1, int(round(scenario.rate_hz / scenario.navigation.output_rate_hz)))
-    # A log of this simulator (truth "scenario") starts where the simulator
-    # does: the table's reading at t = 0, before the first step's motion.
-    initial_encoder = Simulation(scenario).initial_encoder_rad if truth == "scenario" else log.initial_encoder_rad
-    nav = core.Ins(ins_config(scenario, initial_encoder))
+    nav = core.Ins(ins_config(scenario, initial_encoder_rad(scenario, log, truth)))
     trajectory = make_trajectory(scenario.initial, scenario.trajectory, scenario.duration_s) if truth == "scenario" else None
     steps = outputs = rejected = encoder_rejected = 0
     kept = []

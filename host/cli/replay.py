@@ -1,20 +1,26 @@
 """`rins replay LOG --scenario S.toml`: a recorded IMU log through the
-navigation core (SIL), errors against the log's truth when it has one
-(log schema: docs/outputs.md; the library: host/replay.py)."""
+navigation core (SIL), or with --firmware through build/rins-fw over the
+HIL link (lock-step, as `rins hil`), errors against the log's truth when
+it has one (log schema: docs/outputs.md; the libraries: host/replay.py,
+host/link/hil/replay.py)."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from .common import (
+    EXIT_CHECK_FAILED,
+    EXIT_ENVIRONMENT,
     EXIT_OK,
     TABLE_FORMATS,
     CliError,
     add_command,
     add_format_option,
     load_scenario,
+    number,
     prepare_outputs,
     progress_bar,
 )
@@ -35,14 +41,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", type=Path, help="write the summary as JSON here")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--firmware", action="store_true",
-                   help="through the firmware over the HIL link (not available yet)")
+                   help="through build/rins-fw over the HIL link, lock-step as rins hil (the navigation at "
+                        "MAVLink's resolution; the firmware's turntable commands are counted, not applied: a "
+                        "recorded table does not move)")
+    p.add_argument("--can", help="with --firmware: 'udp' (cannelloni on 127.0.0.1, default) or socketcan:IFNAME")
+    p.add_argument("--speed", type=number(0.0, 1000.0, "0 (as fast as possible) .. 1000"),
+                   help="with --firmware: 1 = the log's own pace (real time), 0 = as fast as possible (default)")
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.firmware:
-        raise CliError("--firmware is not available yet (the HIL run object is being reworked)",
-                       "replay through the core without --firmware")
+    for option, value in (("--can", args.can), ("--speed", args.speed)):
+        if value is not None and not args.firmware:
+            raise CliError(f"{option} {value}: only with --firmware (the HIL link's)",
+                           f"add --firmware, or leave {option} out")
     s = load_scenario(args.scenario, args.duration)
+    if args.firmware:
+        _check_transport(args.can or "udp")
 
     from ..io.imu_log import open_imu_log
     from ..io.table import TableError
@@ -56,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"--truth log: {args.log} has no truth columns",
                        "add lat_deg ... yaw_deg, or use --truth scenario / none")
     prepare_outputs(folders={"--out": args.out}, files={"--json": args.json})
+    if args.firmware:
+        return _through_firmware(args, s, log, truth)
 
     from ..io.navigation import format_summary
     from ..io.runs import RunRecorder
@@ -86,3 +102,78 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         args.json.write_text(json.dumps({"log": str(args.log), **(info["summary"] or {}), **counts}, indent=2) + "\n")
     return EXIT_OK
+
+
+def _check_transport(spec: str) -> None:
+    from ..link.hil import BusUnavailable, check_can_transport
+
+    try:
+        check_can_transport(spec)
+    except BusUnavailable as exc:
+        raise CliError(exc.what, exc.how_to_fix, EXIT_ENVIRONMENT) from None
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+
+
+def _through_firmware(args: argparse.Namespace, s, log, truth: str) -> int:
+    """--firmware: the log through build/rins-fw over the HIL link (host/link/hil/replay.py)."""
+    from ..io.navigation import format_summary
+    from ..io.table import TableError
+    from ..io.vocabulary import MAVLINK_RESOLUTION
+    from ..link.hil import HilError, HilInterrupted, HilOptions
+    from ..link.hil.replay import replay_run
+    from ..link.hil.run import kept_rows
+    from ..link.mavlink_monitor import PortInUse
+
+    metadata = {"log": str(args.log), "log_kind": log.kind, "scenario": str(args.scenario), "truth": truth,
+                "through": "firmware"}
+    options = HilOptions(can=args.can or "udp", speed=args.speed or 0.0, out=args.out, formats=TABLE_FORMATS[args.table_format],
+                         metadata=metadata, can_log="off")
+    try:
+        hil_run, samples = replay_run(s, log, truth, options)
+    except FileNotFoundError:
+        raise CliError(f"no firmware at {options.firmware}", "build it: make all", EXIT_ENVIRONMENT) from None
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    with progress_bar(log.samples, f"replay {args.log.name} through {hil_run.device.label}", "sample",
+                      args.no_progress) as bar:
+        try:
+            result = hil_run.run(progress=bar.update)
+        except (TableError, ValueError) as exc:  # a bad row further down the log: the rows so far kept
+            raise CliError(str(exc), _kept(exc)) from None
+        except HilError as exc:
+            raise CliError(str(exc), _kept(exc) or "see docs/hil.md", EXIT_ENVIRONMENT) from None
+        except PortInUse as exc:
+            raise CliError(f"MAVLink port {exc.port} is in use", "run again (an ephemeral port is chosen)",
+                           EXIT_ENVIRONMENT) from None
+        except HilInterrupted as exc:  # one line, as rins replay's without --firmware
+            interrupted = KeyboardInterrupt()
+            if args.out is not None and exc.result.rows:
+                interrupted.add_note(f"{kept_rows({'summary': exc.result.navigation}, exc.result.rows)} kept in "
+                                     f"{args.out}, marked incomplete")
+            raise interrupted from None
+    for note in log.notes:
+        print(f"note: {note}")
+    figures = (format_summary(result.navigation, MAVLINK_RESOLUTION) if result.navigation else
+               "no truth: navigation only" if truth == "none" else "no GLOBAL_POSITION_INT with its ATTITUDE came")
+    print(f"{args.log.name}: {result.samples_sent} samples through {result.transport}, lost {result.lost}; {figures}")
+    print(f"note: turntable commands from the firmware: {result.host['tt_commands']}, counted, not applied "
+          "(the log's encoder readings are the table)")
+    if samples.counts["samples_rounded"] or samples.counts["samples_clipped"]:
+        print(f"note: {samples.counts['samples_rounded']} samples rounded to whole counts, "
+              f"{samples.counts['samples_clipped']} clipped to IMU_SAMPLE's 32 bits")
+    if args.out:
+        print(f"run folder: {args.out} (navigation{', truth, errors' if truth != 'none' else ''} as "
+              f"{args.table_format}; run.json; telemetry.tlog)")
+    if args.json:
+        args.json.write_text(json.dumps({"log": str(args.log), **(result.navigation or {}), "lost": result.lost,
+                                         **result.counts}, indent=2) + "\n")
+    if result.lost != 0:
+        print(f"rins replay: {result.lost} samples lost", file=sys.stderr)
+        return EXIT_CHECK_FAILED
+    return EXIT_OK
+
+
+def _kept(exc: BaseException) -> str | None:
+    """Where a failed run's rows were kept (its exception's notes), if anywhere."""
+    return "; ".join(getattr(exc, "__notes__", [])) or None

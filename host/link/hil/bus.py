@@ -10,6 +10,7 @@ from pathlib import Path
 
 import can
 
+from ..cannelloni.bus import CannelloniBus
 from .errors import BusUnavailable, HilError
 from .frames import ID, message
 
@@ -31,7 +32,7 @@ def check_can_transport(spec: str) -> None:
     """Raises ValueError for a malformed spec and BusUnavailable when this
     machine lacks the transport (the kernel has no SocketCAN; no interface)."""
     kind, channel = parse_can_spec(spec)
-    if kind != "socketcan":
+    if kind != "socketcan" or channel is None:
         return
     udp_instead = "use --can udp (CAN over UDP on 127.0.0.1), or run where vcan0 exists, e.g. the VM of docs/hil.md"
     try:
@@ -58,6 +59,7 @@ def open_bus(spec: str, firmware_port: int | None = None) -> tuple[can.BusABC, s
     if kind == "udp":
         bus = can.Bus(interface="cannelloni", channel="127.0.0.1:0", remote=f"127.0.0.1:{firmware_port}", fd=True,
                       ignore_config=True)
+        assert isinstance(bus, CannelloniBus)  # the interface pyproject.toml registers under that name
         return bus, f"udp:127.0.0.1:{firmware_port}:{bus.local_port}"
     return can.Bus(interface="socketcan", channel=channel, fd=True, ignore_config=True), spec
 
@@ -74,10 +76,14 @@ class Sender:
         self.logger = logger
         self.batch: list[tuple[int, bytes]] = []
         self.sent: dict[int, int] = {}
-        self.raw_capable = hasattr(bus, "send_raw_batch")
+        self.raw_bus = bus if isinstance(bus, CannelloniBus) else None  # the raw batch path
 
-    def add(self, name_or_id, data: bytes, arbitration_id: int | None = None) -> None:
-        fid = arbitration_id if arbitration_id is not None else ID[name_or_id]
+    def add(self, name: str | None, data: bytes, arbitration_id: int | None = None) -> None:
+        """A frame of the DBC by name, or any identifier (name None: fault injection)."""
+        if arbitration_id is None:
+            assert name is not None
+            arbitration_id = ID[name]
+        fid = arbitration_id
         self.batch.append((fid, data))
 
     @property
@@ -89,8 +95,8 @@ class Sender:
             return
         for fid, _ in self.batch:
             self.sent[fid] = self.sent.get(fid, 0) + 1
-        if self.raw_capable:
-            self.bus.send_raw_batch(self.batch)
+        if self.raw_bus is not None:
+            self.raw_bus.send_raw_batch(self.batch)
         else:
             for fid, data in self.batch:
                 self._send_with_retry(message(fid, data))

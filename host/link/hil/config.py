@@ -49,7 +49,8 @@ def _fmt(x: float) -> str:
     text = repr(x)
     if not math.isfinite(x):
         return text
-    sign, digits, exponent = Decimal(text).as_tuple()
+    _, digits, exponent = Decimal(text).as_tuple()
+    assert isinstance(exponent, int)  # a finite number's ('n', 'N', 'F': NaN and infinities)
     significand = int("".join(map(str, digits)))
     while significand and significand % 10 == 0:
         significand //= 10
@@ -77,7 +78,7 @@ def _key(path: tuple[str, ...]) -> str:
 
 def _lines(struct: ctypes.Structure, path: tuple[str, ...] = ()) -> list[str]:
     lines = []
-    for name, ctype in struct._fields_:
+    for name, ctype, *_ in struct._fields_:  # (a bit field's width would be a third item: none here)
         value = getattr(struct, name)
         here = (*path, name)
         if isinstance(value, ctypes.Structure):

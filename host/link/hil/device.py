@@ -9,11 +9,13 @@ maybe a process to supervise.
                      socket, python-can's slcan Bus); the run waits for its
                      hello and drives it lock-step
 
-A device has `bus` (a python-can Bus, the host's end of the link), `label`,
-`open(config_text, mavlink_port)`, `exit_code()` (None while running or
-when nothing is supervised), `exits_at_end`, `diagnostics()` (what its
-process said) and `close()`.  HilRun (run.py) only uses these, so a new kind
-of device is a new class here.
+A device (the Device protocol) has `bus` (a python-can Bus, the host's end
+of the link, once opened), `label`, `open(config_text, mavlink_port)`,
+`exit_code()` (None while running or when nothing is supervised), `pid()`,
+`exits_at_end`, `diagnostics()` (what its process said) and `close()`.
+HilRun (run.py) only uses these (and, where a device has them,
+`has_own_monitor` with its `monitor`, and `report()`: the board of
+host/link/targets/mcu.py), so a new kind of device is a new class here.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import subprocess
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 import can
 
@@ -31,6 +34,24 @@ from .bus import check_can_transport, free_udp_port, open_bus
 from .errors import HilError
 
 ATTACH_SPECS = "'udp:HOST:PORT[:LOCALPORT]' or 'socketcan:IFNAME'"
+
+
+class Device(Protocol):
+    """The device under test, as a HIL run drives it."""
+
+    label: str
+    exits_at_end: bool  # it exits after the run's end (a started firmware) or keeps running
+    bus: can.BusABC | None  # the host's end of the link, once open()
+
+    def open(self, config_text: str, mavlink_port: int) -> None: ...
+
+    def exit_code(self) -> int | None: ...
+
+    def pid(self) -> int | None: ...
+
+    def diagnostics(self) -> str: ...
+
+    def close(self) -> None: ...
 
 
 @dataclass
@@ -85,7 +106,7 @@ class AttachedDevice:
     def __init__(self, spec: AttachSpec | str, bus: can.BusABC | None = None):
         self.spec = parse_attach_spec(spec) if isinstance(spec, str) else spec
         self.label = f"attached device on {self.spec}"
-        self.bus = bus
+        self.bus: can.BusABC | None = bus
 
     def open(self, config_text: str, mavlink_port: int) -> None:
         if self.bus is not None:

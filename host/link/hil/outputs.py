@@ -6,8 +6,9 @@ run.json), MAVLink counts, lost messages and STATUSTEXT lines.
 The firmware's MAVLink is NED: each GLOBAL_POSITION_INT with the ATTITUDE
 of the same time_boot_ms becomes a row through host/io/mavlink's
 telemetry_states (v_E = vy, v_N = vx, v_U = -vz), its truth the scenario's
-trajectory at that instant, its errors estimate - truth.  A position whose
-ATTITUDE never comes is counted (positions_without_attitude), not written.
+trajectory at that instant (or a replayed log's truth, or none: truth.py),
+its errors estimate - truth.  A position whose ATTITUDE never comes is
+counted (positions_without_attitude), not written.
 
 A 24 h run produces millions of MAVLink messages; none is kept longer than
 it takes to write it (unless `keep_messages`, for the tests' bit-for-bit
@@ -41,13 +42,12 @@ from typing import Protocol
 from pymavlink.dialects.v20 import common as mavlink2
 
 from ...io.mavlink import telemetry_states
-from ...io.navigation import NavStates
 from ...io.runs import RunRecorder
 from ...io.vocabulary import MAVLINK_RESOLUTION
 from ...sim import scenario as sc
-from ...sim.trajectory import make_trajectory
 from ..mavlink_monitor import ParsedStream
 from .alignment import alignment_from_telemetry
+from .truth import TruthSource
 
 _ATTITUDES_KEPT = 4096  # ATTITUDE by time, waiting for their GLOBAL_POSITION_INT
 _END_OF_PIPE = object()  # RecorderProcess: the writer thread's last item
@@ -73,11 +73,15 @@ class TelemetryRecorder:
     GLOBAL_POSITION_INT with the ATTITUDE of the same time) and keeps
     counts, lost messages (sequence gaps per sender) and STATUSTEXT lines;
     the messages themselves only if keep_messages.  out_dir None: the
-    summary only."""
+    summary only.  The run folder is of `kind` (hil; replay: a log through
+    the firmware) and `name` (default the scenario's), its truth `truth`'s
+    (truth.py: the scenario's trajectory by default; without one, the
+    navigation table only)."""
 
     def __init__(self, s: sc.Scenario, out_dir: Path | None, keep_messages: bool = False,
                  sinks: list[TelemetrySink] | None = None, key: bytes | None = None,
-                 formats: Sequence[str] = ("csv",), metadata: Mapping | None = None):
+                 formats: Sequence[str] = ("csv",), metadata: Mapping | None = None, kind: str = "hil",
+                 name: str | None = None, truth: TruthSource | None = None):
         self.parser = mavlink2.MAVLink(None)
         self.parser.robust_parsing = True
         self.key = key
@@ -90,9 +94,10 @@ class TelemetryRecorder:
         self.sinks = list(sinks or [])
         self.counts: dict[str, int] = {}
         self._statustext = ParsedStream()  # STATUSTEXT messages: texts in chunks joined (ParsedStream.texts)
-        self.trajectory = make_trajectory(s.initial, s.trajectory, s.duration_s + 1.0)
-        self.tables = RunRecorder(out_dir, "hil", s.name, MAVLINK_RESOLUTION, formats, run_metadata(s, metadata),
-                                  keep_errors=False)
+        truth = truth or TruthSource()
+        self.truth = truth.open(s)
+        self.tables = RunRecorder(out_dir, kind, name or s.name, MAVLINK_RESOLUTION, formats,
+                                  run_metadata(s, metadata), truth.tables, keep_errors=False)
         # a self-aligned run: the messages its alignment result needs, up to a minute past the plan's end
         self.s = s
         self.alignment: dict = {}
@@ -104,6 +109,7 @@ class TelemetryRecorder:
         self._pending_positions: list = []  # positions whose ATTITUDE may still come
         self._rows: list = []  # (GLOBAL_POSITION_INT, ATTITUDE) pairs not yet in the tables
         self.positions_without_attitude = 0
+        self._rows_written = 0
 
     @property
     def messages(self) -> int:
@@ -115,8 +121,8 @@ class TelemetryRecorder:
 
     @property
     def rows(self) -> int:
-        """Rows in the tables so far."""
-        return self.tables.rows
+        """Rows in the navigation table so far (the other tables have as many, when there is a truth)."""
+        return self._rows_written
 
     @property
     def signatures(self) -> dict:
@@ -184,7 +190,8 @@ class TelemetryRecorder:
         if states is None:
             return
         t, estimate = states
-        self.tables.add(t, estimate, NavStates.from_truth(self.trajectory.state(t)))
+        self.tables.add(t, estimate, self.truth(t))
+        self._rows_written += len(t)
 
     def close(self) -> ParsedStream:
         """Decodes and writes what is left (the tables stay open for
@@ -217,15 +224,16 @@ class TelemetryRecorder:
 
 def _recorder_main() -> None:
     """The recorder process (python -m rins.link.hil.outputs): on stdin a
-    pickled (scenario, out_dir, key, formats, metadata), then pickled batches
+    pickled (scenario, out_dir, key, formats, metadata, folder: the keyword
+    arguments kind, name, truth), then pickled batches
     of datagrams, then ("close",) -- answered with the pickled stats -- and
     ("finish", extra, complete) -- answered with run.json's contents -- or
     ("abort",).  The run's process gone before the end (stdin closed): what
     came is kept, marked incomplete."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C is the run's to handle: it closes us
     source, sink = sys.stdin.buffer, sys.stdout.buffer
-    scenario, out_dir, key, formats, metadata = pickle.load(source)
-    recorder = TelemetryRecorder(scenario, out_dir, key=key, formats=formats, metadata=metadata)
+    scenario, out_dir, key, formats, metadata, folder = pickle.load(source)
+    recorder = TelemetryRecorder(scenario, out_dir, key=key, formats=formats, metadata=metadata, **folder)
     closed = False
     while True:
         try:
@@ -269,14 +277,15 @@ class RecorderProcess:
     QUEUE_BATCHES = 4
 
     def __init__(self, s: sc.Scenario, out_dir: Path | None, sinks: list[TelemetrySink] | None = None,
-                 key: bytes | None = None, formats: Sequence[str] = ("csv",), metadata: Mapping | None = None):
+                 key: bytes | None = None, formats: Sequence[str] = ("csv",), metadata: Mapping | None = None,
+                 kind: str = "hil", name: str | None = None, truth: TruthSource | None = None):
         self.process = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,
                                         stdout=subprocess.PIPE)
         self._queue: queue.Queue = queue.Queue(maxsize=self.QUEUE_BATCHES)
         self._write_error: BaseException | None = None
         self._writer = threading.Thread(target=self._write_items, name="rins-recorder-pipe", daemon=True)
         self._writer.start()
-        self._send((s, out_dir, key, tuple(formats), dict(metadata or {})))
+        self._send((s, out_dir, key, tuple(formats), dict(metadata or {}), {"kind": kind, "name": name, "truth": truth}))
         self.sinks = list(sinks or [])
         self.messages = self.rows = self.positions_without_attitude = 0
         self.texts: list[str] = []
