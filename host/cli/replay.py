@@ -96,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
                "no truth: navigation only")
     print(f"{args.log.name}: {result.steps} samples, {result.outputs} outputs; {figures}")
     if result.samples_rejected or result.encoder_rejected:
-        print(f"note: the core rejected {result.samples_rejected} samples and {result.encoder_rejected} encoder readings")
+        print(f"note: the core rejected {result.samples_rejected} samples and {result.encoder_rejected} "
+              "encoder readings")
     if args.out:
         print(f"run folder: {args.out} ({', '.join(tables)} as {args.table_format}; run.json)")
     if args.json:
@@ -127,8 +128,8 @@ def _through_firmware(args: argparse.Namespace, s, log, truth: str) -> int:
 
     metadata = {"log": str(args.log), "log_kind": log.kind, "scenario": str(args.scenario), "truth": truth,
                 "through": "firmware"}
-    options = HilOptions(can=args.can or "udp", speed=args.speed or 0.0, out=args.out, formats=TABLE_FORMATS[args.table_format],
-                         metadata=metadata, can_log="off")
+    options = HilOptions(can=args.can or "udp", speed=args.speed or 0.0, out=args.out,
+                         formats=TABLE_FORMATS[args.table_format], metadata=metadata, can_log="off")
     try:
         hil_run, samples = replay_run(s, log, truth, options)
     except FileNotFoundError:

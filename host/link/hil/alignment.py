@@ -49,8 +49,8 @@ def alignment_from_telemetry(s: sc.Scenario, stream) -> dict:
         phi = attitude_error_n(est, truth.c_b_n)[0]
         return float(phi[0]), float(phi[1]), float(phi[2])
 
-    out: dict = {"time_to_nav_s": float("nan"), "telemetry_period_s": (estimator[1].time_usec - estimator[0].time_usec) / 1e6
-                 if len(estimator) > 1 else float("nan")}
+    period_s = (estimator[1].time_usec - estimator[0].time_usec) / 1e6 if len(estimator) > 1 else float("nan")
+    out: dict = {"time_to_nav_s": float("nan"), "telemetry_period_s": period_s}
     if sigmas:
         coarse = errors_at(sigmas[0].time_boot_ms)
         out["coarse_end_s"] = sigmas[0].time_boot_ms / 1000.0
@@ -84,17 +84,21 @@ def format_alignment_from_telemetry(name: str, a: dict) -> str:
     lines.append(f"  time to NAV          {t / 60:.2f} min (to the telemetry's {a['telemetry_period_s']:g} s)"
                  if math.isfinite(t) else "  time to NAV          not reached in the run")
     if "coarse_heading_error_rad" in a:
-        lines.append(f"  coarse (at {a['coarse_end_s']:.0f} s)    vehicle heading error {a['coarse_heading_error_rad'] / arcmin:+.2f} "
-                     f"arcmin, tilt error {a['coarse_tilt_error_rad'] / arcsec:.2f} arcsec")
+        lines.append(f"  coarse (at {a['coarse_end_s']:.0f} s)    vehicle heading error "
+                     f"{a['coarse_heading_error_rad'] / arcmin:+.2f} arcmin, tilt error "
+                     f"{a['coarse_tilt_error_rad'] / arcsec:.2f} arcsec")
     if "vehicle_heading_error_rad" in a:
         e, n = a["vehicle_tilt_error_rad"]
-        lines.append(f"  at NAV: vehicle heading error {a['vehicle_heading_error_rad'] / arcmin:+.3f} arcmin (with the encoder's), "
-                     f"filter sigma {a['heading_sigma_rad'] / arcsec:.3f} arcsec")
+        lines.append(f"  at NAV: vehicle heading error {a['vehicle_heading_error_rad'] / arcmin:+.3f} arcmin "
+                     f"(with the encoder's), filter sigma {a['heading_sigma_rad'] / arcsec:.3f} arcsec")
         lines.append(f"          vehicle tilt error E {e / arcsec:+.3f} N {n / arcsec:+.3f} arcsec, filter sigma "
                      f"{a['tilt_sigma_rad'] / arcsec:.3f} arcsec")
     if "gyro_bias_estimate_rad_s" in a:
-        lines.append("          gyro bias (s) estimate " + " ".join(f"{x / deg_h:+.5f}" for x in a["gyro_bias_estimate_rad_s"])
-                     + " truth " + " ".join(f"{x / deg_h:+.5f}" for x in a["gyro_bias_truth_rad_s"]) + " deg/h")
-        lines.append("          accel bias (s) estimate " + " ".join(f"{x / 1e-5:+.3f}" for x in a["accel_bias_estimate_m_s2"])
-                     + " truth " + " ".join(f"{x / 1e-5:+.3f}" for x in a["accel_bias_truth_m_s2"]) + " mGal")
+        def listed(key: str, unit: float, digits: int) -> str:
+            return " ".join(f"{x / unit:+.{digits}f}" for x in a[key])
+
+        lines.append(f"          gyro bias (s) estimate {listed('gyro_bias_estimate_rad_s', deg_h, 5)} "
+                     f"truth {listed('gyro_bias_truth_rad_s', deg_h, 5)} deg/h")
+        lines.append(f"          accel bias (s) estimate {listed('accel_bias_estimate_m_s2', 1e-5, 3)} "
+                     f"truth {listed('accel_bias_truth_m_s2', 1e-5, 3)} mGal")
     return "\n".join(lines)

@@ -114,8 +114,8 @@ class AttachedDevice:
         s = self.spec
         if s.kind == "udp":
             try:
-                self.bus = can.Bus(interface="cannelloni", channel=f"{s.host}:{s.local_port}", remote=f"{s.host}:{s.port}",
-                                   fd=True, ignore_config=True)
+                self.bus = can.Bus(interface="cannelloni", channel=f"{s.host}:{s.local_port}",
+                                   remote=f"{s.host}:{s.port}", fd=True, ignore_config=True)
             except can.CanInitializationError as exc:
                 raise HilError(f"--attach {s}: {exc}") from None
         else:

@@ -12,7 +12,8 @@ import numpy as np
 from .. import dbc
 
 ID = {name: dbc.codec().frame_id(name) for name in dbc.codec().names()}
-RUN_START, RUN_END, ACK_REQUEST = (dbc.choices("HOST_CONTROL", "command")[c] for c in ("run_start", "run_end", "ack_request"))
+RUN_START, RUN_END, ACK_REQUEST = (dbc.choices("HOST_CONTROL", "command")[c]
+                                   for c in ("run_start", "run_end", "ack_request"))
 
 _NUMPY_CODES = {"B": "u1", "b": "i1", "H": "<u2", "h": "<i2", "I": "<u4", "i": "<i4", "Q": "<u8", "q": "<i8",
                 "f": "<f4", "d": "<f8"}

@@ -119,5 +119,6 @@ class HilResult:
         for key in ("counts", "notes"):  # a log's only
             if not record[key]:
                 record.pop(key)
-        record["firmware"] = {**record["firmware"], "faults_seen": describe_faults(int(self.firmware.get("faults_seen", 0)))}
+        faults = describe_faults(int(self.firmware.get("faults_seen", 0)))
+        record["firmware"] = {**record["firmware"], "faults_seen": faults}
         return record

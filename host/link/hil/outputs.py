@@ -285,7 +285,8 @@ class RecorderProcess:
         self._write_error: BaseException | None = None
         self._writer = threading.Thread(target=self._write_items, name="rins-recorder-pipe", daemon=True)
         self._writer.start()
-        self._send((s, out_dir, key, tuple(formats), dict(metadata or {}), {"kind": kind, "name": name, "truth": truth}))
+        folder = {"kind": kind, "name": name, "truth": truth}
+        self._send((s, out_dir, key, tuple(formats), dict(metadata or {}), folder))
         self.sinks = list(sinks or [])
         self.messages = self.rows = self.positions_without_attitude = 0
         self.texts: list[str] = []
@@ -330,8 +331,9 @@ class RecorderProcess:
         try:
             return pickle.load(self.process.stdout)
         except EOFError:
+            write_error = f" ({self._write_error})" if self._write_error else ""
             raise RuntimeError(f"the telemetry recorder process ended (exit code {self.process.wait()}); "
-                               f"its error is on stderr{f' ({self._write_error})' if self._write_error else ''}") from None
+                               f"its error is on stderr{write_error}") from None
 
     def feed(self, datagrams: list[tuple[float, bytes, tuple]]) -> None:
         if not datagrams or self._closed:

@@ -6,14 +6,18 @@ and never has more than `window` samples unacknowledged, so nothing is
 dropped at any speed; `speed` 1 paces by the wall clock, 0 (default) runs
 as fast as the two processes go.  The simulator generates a block of
 samples only when every turntable command that can act on it is in, which
-`latency >= block + window + 1` guarantees without ever stalling.
+`latency >= block + window + 1` guarantees without ever stalling.  The
+samples come from a source (sources.py): the simulator, or a recorded log
+(`rins replay --firmware`: its table does not follow the commands, so no
+block waits for them).
 
-Acknowledgements are cumulative and may come in any company and order:
-the window wait takes every frame until its deadline (a real bridge
-delivers FW_STATUS, TT_COMMAND and FW_ACK in datagrams of their own, a
-gateway in any order).  Waiting long without progress, the host asks for an
-acknowledgement (HOST_CONTROL 3, counted in host.ack_requests): a lost ack
-costs a retry, not the run.
+Acknowledgements are cumulative and may come in any company and order
+(receive.py decodes and counts what the device sends): the window wait
+takes every frame until its deadline (a real bridge delivers FW_STATUS,
+TT_COMMAND and FW_ACK in datagrams of their own, a gateway in any order).
+Waiting long without progress, the host asks for an acknowledgement
+(HOST_CONTROL 3, counted in host.ack_requests): a lost ack costs a retry,
+not the run.
 
 The device (device.py) is build/rins-fw started here, or one attached
 (`rins hil --attach`); outputs stream to disk as the run goes (outputs.py:
