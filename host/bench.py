@@ -7,7 +7,7 @@
                               of rins_sil_run per step over the first 100000 steps, repeatable where ns are noisy
     sim_imu_ns_per_sample     simulator: 24 h at 100 Hz of non-orthogonal IMU counts, every error on
     sim_imu_speedup_vs_numpy  its numpy implementation (rins.sim.reference) over the compiled one, each on its own, on
-                              the first 24 chunks (20 min), their counts checked equal
+                              the first 24 chunks (3 h 20 min), their counts checked equal
     sil_24h_100hz_s           the whole SIL pipeline, one 24 h 100 Hz scenario (IMU with all errors -> core -> errors),
                               the simulator's chunk k+1 in one thread while the core runs chunk k in another
     pyins_24h_100hz_s         the same IMU data integrated by pyins (PyPI python-ins), in the same run
@@ -249,7 +249,7 @@ def bench_sim() -> None:
     # (all threads), which a loaded machine disturbs less than the wall clock.
     compared_chunks = 24
 
-    def timed(sim, chunks: int) -> tuple[list[float], list[float], list[str], float]:
+    def timed(sim, chunks: float) -> tuple[list[float], list[float], list[str], float]:
         wall: list[float] = []
         cpu: list[float] = []
         digests: list[str] = []
@@ -269,7 +269,7 @@ def bench_sim() -> None:
             k += n
         return wall, cpu, digests, total
 
-    wall, cpu, digests, total = timed(Simulation(s, chunk_steps=50_000, recycle=1), s.n_steps)
+    wall, cpu, digests, total = timed(Simulation(s, chunk_steps=50_000, recycle=1), math.inf)  # every chunk
     wall_numpy, cpu_numpy, digests_numpy, _ = timed(reference.Simulation(s, chunk_steps=50_000), compared_chunks)
     if digests_numpy != digests[:compared_chunks]:
         raise RuntimeError("the compiled simulator's counts differ from the numpy reference's")

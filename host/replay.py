@@ -36,6 +36,12 @@ def initial_encoder_rad(scenario: Scenario, log: ImuLog, truth: str) -> float:
     return Simulation(scenario).initial_encoder_rad if truth == "scenario" else log.initial_encoder_rad
 
 
+def runs_past_truth(path, duration_s: float) -> str:
+    """What a log longer than the scenario's truth is told (SIL and firmware replay)."""
+    return (f"{path}: the log runs past the scenario's {duration_s:g} s, the truth's end "
+            "(give the scenario a longer duration, or --duration)")
+
+
 def check_truth(log: ImuLog, truth: str) -> None:
     if truth not in TRUTH_SOURCES:
         raise ValueError(f"truth {truth!r}: allowed {', '.join(TRUTH_SOURCES)}")
@@ -78,8 +84,7 @@ def replay(scenario: Scenario, log: ImuLog, recorder: RunRecorder, truth: str = 
             raise RuntimeError("core outputs and log samples are out of step")
         t = out_steps * step_s
         if trajectory is not None and t.size and t[-1] > scenario.duration_s + 1e-9:
-            raise ValueError(f"{log.path}: the log runs past the scenario's {scenario.duration_s:g} s, the truth's "
-                             "end (give the scenario a longer duration, or --duration)")
+            raise ValueError(runs_past_truth(log.path, scenario.duration_s))
         if truth == "log":
             assert chunk.truth is not None  # has_truth was checked before the first step
             reference = chunk.truth.take(out_steps - chunk.first_step)

@@ -6,10 +6,13 @@ each process's own peak (VmHWM).  Used by the 6 h test (tests/python/test_hil_ru
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+from ..sim import paper_schemes
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -57,10 +60,11 @@ def hil_memory(hours: float, out: Path, scenario: Path | None = None, poll_s: fl
     [(simulated h, tree RSS MB)], the tree's peak and the largest single
     process's peak.  The tree's peak is the largest, over the samples, of
     the sum of the live processes' own peaks (VmHWM): an upper bound of what
-    the processes alive together held.  (Summed over every process ever
+    the processes alive together held at the sampled instants (one that
+    lived only between two samples is not seen).  (Summed over every process ever
     seen, it would count a short-lived child -- seen more often the slower
     the machine -- as if it lived beside the rest all run long.)"""
-    scenario = scenario or REPO / "scenarios" / "paper" / "scheme3.toml"
+    scenario = scenario or paper_schemes.scenario_path("scheme3")
     cmd = [sys.executable, "-m", "rins", "hil", str(scenario), "--duration", f"{hours:g} h", "--speed", "0",
            "--out", str(out), "--no-progress", "--mavlink", "udpin:127.0.0.1:0"]
     with open(out.parent / f"{out.name}.stdout", "w+") as stdout, open(out.parent / f"{out.name}.stderr", "w+") as err:
@@ -68,18 +72,27 @@ def hil_memory(hours: float, out: Path, scenario: Path | None = None, poll_s: fl
         samples: list[tuple[float, float]] = []
         peaks: dict[int, float] = {}
         tree_peak = 0.0
-        while proc.poll() is None:
-            total = live_peaks = 0.0
-            for pid in _descendants(proc.pid):
-                st = _status_mb(pid)
-                total += st.get("VmRSS", 0.0)
-                live_peaks += st.get("VmHWM", 0.0)
-                peaks[pid] = max(peaks.get(pid, 0.0), st.get("VmHWM", 0.0))
-            tree_peak = max(tree_peak, live_peaks)
-            t = _telemetry_time_s(out)
-            if t is not None:
-                samples.append((t / 3600.0, total))
-            time.sleep(poll_s)
+        try:
+            while proc.poll() is None:
+                total = live_peaks = 0.0
+                for pid in _descendants(proc.pid):
+                    st = _status_mb(pid)
+                    total += st.get("VmRSS", 0.0)
+                    live_peaks += st.get("VmHWM", 0.0)
+                    peaks[pid] = max(peaks.get(pid, 0.0), st.get("VmHWM", 0.0))
+                tree_peak = max(tree_peak, live_peaks)
+                t = _telemetry_time_s(out)
+                if t is not None:
+                    samples.append((t / 3600.0, total))
+                time.sleep(poll_s)
+        finally:  # a failed or interrupted measurement leaves no run behind (SIGINT: the CLI's own clean stop)
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+                try:
+                    proc.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
         stdout.seek(0)
         err.seek(0)
         return {"exit_code": proc.returncode, "stdout": stdout.read(), "stderr": err.read(), "samples": samples,

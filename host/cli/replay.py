@@ -158,8 +158,9 @@ def _through_firmware(args: argparse.Namespace, s, log, truth: str) -> int:
         print(f"run folder: {args.out} (navigation{', truth, errors' if truth != 'none' else ''} as "
               f"{args.table_format}; run.json; telemetry.tlog)")
     if args.json:
-        args.json.write_text(json.dumps({"log": str(args.log), **(result.navigation or {}), "lost": result.lost,
-                                         **result.counts}, indent=2) + "\n")
+        args.json.write_text(json.dumps({"log": str(args.log), "samples": result.samples_sent,
+                                         **(result.navigation or {}), "lost": result.lost, **result.counts},
+                                        indent=2) + "\n")
     if result.lost != 0:
         print(f"rins replay: {result.lost} samples lost", file=sys.stderr)
         return EXIT_CHECK_FAILED

@@ -230,6 +230,8 @@ def _open_table_log(path: Path, s, chunk_rows: int) -> ImuLog:
                              "skip": bool(cols["time_s"].size and cols["time_s"][0] == 0.0)}
     if state["skip"]:
         log.notes.append("the row at time_s = 0 is the start (its encoder reading starts the navigation)")
+        if log.samples is not None:
+            log.samples -= 1  # the start row is not a sample
 
     def emit(c: dict[str, np.ndarray]) -> Iterator[ImuChunk]:
         t = c["time_s"]

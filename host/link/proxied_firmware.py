@@ -20,7 +20,8 @@ from typing import Any
 from ..sim.scenario import Scenario
 from .hil import AttachedDevice
 from .hil.bus import free_udp_port
-from .hil.run import FIRMWARE, HilRun
+from .hil.options import FIRMWARE
+from .hil.run import HilRun
 
 
 class ProxyProcess:
@@ -37,11 +38,21 @@ class ProxyProcess:
             raise RuntimeError(f"rins.link.can_proxy did not start: {first.strip() or self.process.wait()}")
 
     def stop(self) -> dict[str, Any]:
+        """Stops the proxy (killed if SIGTERM does not end it in 30 s) and
+        returns its counts; a proxy that ended without them is an error
+        that says what it printed."""
         if self._stats is None:
             self.process.send_signal(signal.SIGTERM)
-            err = self.process.communicate(timeout=30)[1]
-            line = [x for x in err.splitlines() if x.startswith("can_proxy stats: ")][-1]
-            self._stats = json.loads(line.removeprefix("can_proxy stats: "))
+            try:
+                err = self.process.communicate(timeout=30)[1]
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                err = self.process.communicate()[1]
+            lines = [x for x in err.splitlines() if x.startswith("can_proxy stats: ")]
+            if not lines:
+                raise RuntimeError(f"rins.link.can_proxy ended (exit {self.process.returncode}) without its "
+                                   f"counts: {err.strip()[-1000:]}")
+            self._stats = json.loads(lines[-1].removeprefix("can_proxy stats: "))
         return self._stats
 
 
@@ -54,13 +65,20 @@ def firmware_behind_proxy(scenario: Scenario, mode_name: str, tmp_path: Path,
     conf.write_text(HilRun.config_text_for(scenario, window=window))
     fw_port, device_port, host_port, listen_port, mavlink_port = (free_udp_port() for _ in range(5))
     proxy = ProxyProcess(mode_name, host_port, listen_port, fw_port, device_port)
-    fw = subprocess.Popen([str(FIRMWARE), "--config", str(conf), "--can", f"udp:127.0.0.1:{fw_port}:{device_port}",
-                           "--mavlink", f"udp:127.0.0.1:{mavlink_port}", "--quiet"],
-                          stderr=subprocess.PIPE, text=True)
+    fw = None
     try:
+        fw = subprocess.Popen([str(FIRMWARE), "--config", str(conf), "--can",
+                               f"udp:127.0.0.1:{fw_port}:{device_port}", "--mavlink",
+                               f"udp:127.0.0.1:{mavlink_port}", "--quiet"], stderr=subprocess.PIPE, text=True)
         yield AttachedDevice(f"udp:127.0.0.1:{listen_port}:{host_port}"), mavlink_port, proxy
     finally:
-        fw.terminate()
-        fw.communicate(timeout=10)
+        # both processes stopped however the run ended (killed if they do not stop when asked)
+        if fw is not None:
+            fw.terminate()
+            try:
+                fw.communicate(timeout=10)
+            except subprocess.TimeoutExpired:
+                fw.kill()
+                fw.communicate()
         time.sleep(0.2)
         proxy.stop()

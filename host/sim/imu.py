@@ -134,7 +134,7 @@ class IdealIncrements:
             self._f_b = np.ascontiguousarray(f_b[0])
 
     def __call__(self, first: int, theta_prev: np.ndarray, omega_prev: np.ndarray, accel: np.ndarray,
-                 worker: Executor | None = None, worker_share: float = 0.5,
+                 worker: Executor | None, worker_share: float,
                  worker_first: Callable[[], object] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(dtheta, dv) for steps first, first + 1, ...; with a worker, at
         rest, the last `worker_share` of the steps is computed there

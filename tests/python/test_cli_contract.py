@@ -240,7 +240,8 @@ CASES = [
     ("replay-gap", ["replay", "{log_gap}", "--scenario", S3], USAGE, "replay", "data row 3: time_s jumps by 0.03 s"),
     ("replay-truth-log", ["replay", "{log_ok}", "--scenario", S3, "--truth", "log"], USAGE, "replay",
      "has no truth columns"),
-    # replay --firmware: the log through rins-fw (the firmware runs for the last three: nothing written)
+    # replay --firmware: the log through rins-fw (a log that fails when opened stops it before the firmware
+    # starts; the time gap and the log past the truth stop a running firmware: nothing written either way)
     ("replay-can-without-firmware", ["replay", "{log_ok}", "--scenario", S3, "--can", "udp"], USAGE, "replay",
      "--can udp: only with --firmware"),
     ("replay-speed-without-firmware", ["replay", "{log_ok}", "--scenario", S3, "--speed", "1"], USAGE, "replay",

@@ -223,3 +223,19 @@ def test_a_value_beyond_the_cores_count_range_says_to_check_the_unit(tmp_path):
                     "0.01,0,0,0,0,0,1\n0.02,1e9,0,0,0,0,1\n")
     with pytest.raises(LogError, match=r"data row 2: gyro value .* beyond the core's range.*check the unit"):
         list(open_imu_log(path, _scenario()).chunks())
+
+
+def test_a_parquet_logs_sample_count_leaves_out_its_start_row(tmp_path):
+    """The row at time_s = 0 is the start (the encoder's first reading), not a
+    sample: a Parquet log says its length before it is read, and that length
+    is the number of steps the log gives."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    s = _scenario(5.0)
+    names, data = _simulated_log(s)
+    path = tmp_path / "log.parquet"
+    pq.write_table(pa.table({n: data[:, i] for i, n in enumerate(names)}), path)
+    log = open_imu_log(path, s)
+    assert data[0, 0] == 0.0 and data.shape[0] == s.n_steps + 1  # the start row and one row a step
+    assert log.samples == s.n_steps == sum(chunk.n for chunk in log.chunks())

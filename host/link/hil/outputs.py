@@ -101,7 +101,8 @@ class TelemetryRecorder:
         # a self-aligned run: the messages its alignment result needs, up to a minute past the plan's end
         self.s = s
         self.alignment: dict = {}
-        plan = s.alignment if s.self_aligned else None
+        # (against the scenario's trajectory: a replayed log with truth of its own, or none, has no such result)
+        plan = s.alignment if s.self_aligned and truth.kind == "scenario" else None
         self._alignment = ParsedStream() if plan is not None else None
         self._alignment_until_ms = 1000.0 * (plan.coarse_time_s + plan.fine_time_s + 60.0) if plan is not None else 0.0
         self._last_seq: dict[tuple[int, int], int] = {}

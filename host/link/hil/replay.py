@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from ...io.imu_log import ImuLog
-from ...replay import check_truth, initial_encoder_rad
+from ...replay import check_truth, initial_encoder_rad, runs_past_truth
 from ...sim import scenario as sc
 from .options import HilOptions, HilResult
 from .run import HilRun
@@ -27,6 +27,8 @@ from .truth import TruthSource
 def replay_run(scenario: sc.Scenario, log: ImuLog, truth: str, options: HilOptions) -> tuple[HilRun, LoggedSamples]:
     """The HIL run of the log (not started: run() it), and its samples (their counts)."""
     check_truth(log, truth)
+    if truth == "scenario" and log.samples is not None and log.samples * scenario.step_s > scenario.duration_s + 1e-9:
+        raise ValueError(runs_past_truth(log.path, scenario.duration_s))  # known before the firmware starts
     source = LoggedSamples(log, scenario, initial_encoder_rad(scenario, log, truth),
                            end_s=scenario.duration_s if truth == "scenario" else None)
     truth_source = TruthSource("log", log.path) if truth == "log" else TruthSource(truth)

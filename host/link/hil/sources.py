@@ -27,6 +27,7 @@ import numpy as np
 
 from ...io.imu_log import ImuChunk, ImuLog
 from ...io.navigation import wrap_pi
+from ...replay import runs_past_truth
 from ...sim import scenario as sc
 from .frames import block_frames
 from .schedule import CommandSchedule
@@ -121,8 +122,7 @@ class LoggedSamples:
             raise RuntimeError(f"logged samples asked for out of order: step {first}, the log at {parts[0].first_step}")
         last = first + have - 1
         if self.end_s is not None and last * self.step_s > self.end_s + 1e-9:
-            raise ValueError(f"{self.log.path}: the log runs past the scenario's {self.end_s:g} s, the truth's end "
-                             "(give the scenario a longer duration, or --duration)")
+            raise ValueError(runs_past_truth(self.log.path, self.end_s))
         gyro = self._integers(np.vstack([c.gyro_counts for c in parts]))
         accel = self._integers(np.vstack([c.accel_counts for c in parts]))
         encoder = np.concatenate([c.encoder_rad for c in parts])

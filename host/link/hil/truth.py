@@ -19,20 +19,20 @@ from pathlib import Path
 import numpy as np
 
 from ...io.navigation import NavStates
+from ...replay import TRUTH_SOURCES
 from ...sim import scenario as sc
 
-TRUTH_KINDS = ("scenario", "log", "none")
 Truth = Callable[[np.ndarray], "NavStates | None"]
 
 
 @dataclass(frozen=True)
 class TruthSource:
-    kind: str = "scenario"  # one of TRUTH_KINDS
+    kind: str = "scenario"  # one of TRUTH_SOURCES
     log: Path | None = None  # kind "log": the log whose truth columns are the truth
 
     def __post_init__(self) -> None:
-        if self.kind not in TRUTH_KINDS:
-            raise ValueError(f"truth {self.kind!r}: allowed {', '.join(TRUTH_KINDS)}")
+        if self.kind not in TRUTH_SOURCES:
+            raise ValueError(f"truth {self.kind!r}: allowed {', '.join(TRUTH_SOURCES)}")
         if (self.kind == "log") != (self.log is not None):
             raise ValueError("truth 'log' names its log, the others none")
 
@@ -66,6 +66,8 @@ class LogTruth:
 
     def __call__(self, t: np.ndarray) -> NavStates | None:
         steps = np.rint(np.asarray(t) / self.step_s).astype(np.int64)
+        if steps.size > 1 and np.any(np.diff(steps) < 0):  # the chunk search below needs them in order
+            raise ValueError(f"{self.path}: telemetry rows out of order (steps {steps[0]} .. {steps[-1]})")
         parts: list[NavStates] = []
         i = 0
         while i < steps.size:
