@@ -17,15 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import core
-from .io.imu_log import ImuLog
+from .io.imu_log import TRUTH_SOURCES, ImuLog, runs_past_truth
 from .io.navigation import NavStates
 from .io.runs import RunRecorder
 from .sil import ins_config
 from .sim.scenario import Scenario
 from .sim.simulation import Simulation
 from .sim.trajectory import make_trajectory
-
-TRUTH_SOURCES = ("log", "scenario", "none")
 
 
 def initial_encoder_rad(scenario: Scenario, log: ImuLog, truth: str) -> float:
@@ -34,12 +32,6 @@ def initial_encoder_rad(scenario: Scenario, log: ImuLog, truth: str) -> float:
     table's reading at t = 0 before the first step's motion; any other log
     at its own first reading."""
     return Simulation(scenario).initial_encoder_rad if truth == "scenario" else log.initial_encoder_rad
-
-
-def runs_past_truth(path, duration_s: float) -> str:
-    """What a log longer than the scenario's truth is told (SIL and firmware replay)."""
-    return (f"{path}: the log runs past the scenario's {duration_s:g} s, the truth's end "
-            "(give the scenario a longer duration, or --duration)")
 
 
 def check_truth(log: ImuLog, truth: str) -> None:

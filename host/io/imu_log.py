@@ -57,6 +57,19 @@ class LogError(TableError):
     """A log that cannot be replayed; the message names the file, the column or row, and what is wrong."""
 
 
+# What a replayed log's navigation is compared with: the log's own truth
+# columns, the scenario's trajectory (a log this simulator recorded), or
+# nothing.  Here, with the log, so that the HIL recorder process (which
+# checks it) need not import the SIL core and the simulator to know it.
+TRUTH_SOURCES = ("log", "scenario", "none")
+
+
+def runs_past_truth(path, duration_s: float) -> str:
+    """What a log longer than the scenario's truth is told (SIL and firmware replay)."""
+    return (f"{path}: the log runs past the scenario's {duration_s:g} s, the truth's end "
+            "(give the scenario a longer duration, or --duration)")
+
+
 @dataclass
 class ImuChunk:
     first_step: int  # step number of the chunk's first sample (1-based)

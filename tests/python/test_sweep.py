@@ -226,12 +226,18 @@ def _end_session(proc: subprocess.Popen) -> None:
         pass
 
 
+# Long enough that one worker takes seconds over the eight runs: the kill
+# half way must land while runs are left (with 40 min a run, all eight had
+# finished before the SIGKILL on a fast machine).
+RESUME_DURATION = "4 h"
+
+
 @pytest.fixture(scope="module")
 def resume_design(tmp_path_factory):
-    """Eight runs of 40 simulated minutes and the table of one uninterrupted sweep."""
+    """Eight runs of RESUME_DURATION and the table of one uninterrupted sweep."""
     folder = tmp_path_factory.mktemp("resume")
     path = _design(folder, "resume", "seeds = 4\n[angles]\nbeta2 = [\"15 deg\", \"20 deg\"]\n")
-    proc = _sweep(path, folder / "reference", "--duration", "40 min", "--workers", "2")
+    proc = _sweep(path, folder / "reference", "--duration", RESUME_DURATION, "--workers", "2")
     assert proc.returncode == 0, proc.stderr
     return path, _table(folder / "reference" / "sweep.parquet")
 
@@ -240,7 +246,7 @@ def resume_design(tmp_path_factory):
 def test_a_sweep_killed_half_way_resumes_and_finishes_with_the_same_table(tmp_path, resume_design, how):
     design, reference = resume_design
     out = tmp_path / "out"
-    proc = _start(design, out, "--duration", "40 min", "--workers", "1")
+    proc = _start(design, out, "--duration", RESUME_DURATION, "--workers", "1")
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and len(list((out / "runs").glob("*.parquet"))) < 2:
@@ -258,7 +264,7 @@ def test_a_sweep_killed_half_way_resumes_and_finishes_with_the_same_table(tmp_pa
     else:
         assert proc.returncode == -signal.SIGKILL
     mtimes = {p.stem: p.stat().st_mtime_ns for p in (out / "runs").glob("*.parquet")}
-    again = _sweep(design, out, "--duration", "40 min", "--workers", "2")
+    again = _sweep(design, out, "--duration", RESUME_DURATION, "--workers", "2")
     assert again.returncode == 0, again.stderr
     assert f"{8 - len(finished)} runs now, {len(finished)} from" in again.stdout
     assert _table(out / "sweep.parquet") == reference
@@ -315,7 +321,7 @@ def scheduler(tmp_path_factory):
 def test_a_remote_scheduler_gives_the_table_of_the_local_cluster(tmp_path, scheduler, resume_design):
     address, _, _ = scheduler
     design, reference = resume_design
-    proc = _sweep(design, tmp_path / "out", "--duration", "40 min", "--scheduler", address)
+    proc = _sweep(design, tmp_path / "out", "--duration", RESUME_DURATION, "--scheduler", address)
     assert proc.returncode == 0, proc.stderr
     assert "1 workers" in proc.stdout
     assert _table(tmp_path / "out" / "sweep.parquet") == reference

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from ...io.imu_log import ImuLog
-from ...replay import check_truth, initial_encoder_rad, runs_past_truth
+from ...io.imu_log import ImuLog, runs_past_truth
+from ...replay import check_truth, initial_encoder_rad
 from ...sim import scenario as sc
 from .options import HilOptions, HilResult
 from .run import HilRun

@@ -25,9 +25,8 @@ from typing import Protocol
 
 import numpy as np
 
-from ...io.imu_log import ImuChunk, ImuLog
+from ...io.imu_log import ImuChunk, ImuLog, runs_past_truth
 from ...io.navigation import wrap_pi
-from ...replay import runs_past_truth
 from ...sim import scenario as sc
 from .frames import block_frames
 from .schedule import CommandSchedule

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ...io.imu_log import TRUTH_SOURCES
 from ...io.navigation import NavStates
-from ...replay import TRUTH_SOURCES
 from ...sim import scenario as sc
 
 Truth = Callable[[np.ndarray], "NavStates | None"]
