@@ -28,11 +28,22 @@ import numpy as np
 from ...io.imu_log import ImuChunk, ImuLog, runs_past_truth
 from ...io.navigation import wrap_pi
 from ...sim import scenario as sc
+from .. import dbc
 from .frames import block_frames
 from .schedule import CommandSchedule
 
 Frames = tuple[list[bytes], list[bytes]]
-INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1  # IMU_SAMPLE's dtheta_i, dv_i (the DBC)
+
+
+def _count_range() -> tuple[int, int]:
+    """IMU_SAMPLE's count range, as the DBC gives it (dtheta_1; the six count signals are alike)."""
+    signal = dbc.database().get_message_by_name("IMU_SAMPLE").get_signal_by_name("dtheta_1")
+    if signal.minimum is None or signal.maximum is None:
+        raise RuntimeError("rins.dbc: IMU_SAMPLE.dtheta_1 has no range")
+    return int(signal.minimum), int(signal.maximum)
+
+
+COUNT_MIN, COUNT_MAX = _count_range()
 
 
 class SampleSource(Protocol):
@@ -133,7 +144,7 @@ class LoggedSamples:
     def _integers(self, counts: np.ndarray) -> np.ndarray:
         whole = np.rint(counts)
         self.counts["samples_rounded"] += int(np.any(whole != counts, axis=1).sum())
-        clipped = np.clip(whole, INT32_MIN, INT32_MAX)
+        clipped = np.clip(whole, COUNT_MIN, COUNT_MAX)
         self.counts["samples_clipped"] += int(np.any(clipped != whole, axis=1).sum())
         return clipped
 
