@@ -23,6 +23,8 @@ from .hil.bus import free_udp_port
 from .hil.options import FIRMWARE
 from .hil.run import HilRun
 
+PROXY_DRAIN_S = 0.5  # longer than any proxy mode holds a frame (100 ms buffer timeout + a few ms of delay)
+
 
 class ProxyProcess:
     def __init__(self, mode: str, host_port: int, listen_port: int, fw_port: int, device_port: int):
@@ -31,6 +33,9 @@ class ProxyProcess:
              "--listen", f"127.0.0.1:{listen_port}", "--device", f"udp:127.0.0.1:{fw_port}:{device_port}"],
             stderr=subprocess.PIPE, text=True)
         self._stats: dict[str, Any] | None = None
+        # the firmware's own counts when it stopped (its last lines on stderr),
+        # after the proxy had delivered everything it held: firmware_behind_proxy
+        self.firmware_exit_report = ""
         assert self.process.stderr is not None  # a pipe (stderr=PIPE)
         first = self.process.stderr.readline()
         if "can_proxy:" not in first:  # its first line says it is listening
@@ -60,25 +65,36 @@ class ProxyProcess:
 def firmware_behind_proxy(scenario: Scenario, mode_name: str, tmp_path: Path,
                           window: int = 128) -> Iterator[tuple[AttachedDevice, int, ProxyProcess]]:
     """Yields (device, mavlink_port, proxy); proxy.stop() gives its counts
-    (called on leaving, too)."""
+    (called on leaving, too).  On leaving, the firmware is stopped only once
+    the proxy has had time to deliver what it holds (its longest hold,
+    cannelloni's 100 ms buffer timeout, and delays of a few ms): a frame
+    still held when a run ends -- foreign traffic the proxy put beside the
+    last frames, sorted behind RUN_END -- is then counted in the firmware's
+    own report at exit (proxy.firmware_exit_report), where the run's last
+    FW_STATUS came before it."""
     conf = tmp_path / f"rins-fw-{mode_name}.conf"
     conf.write_text(HilRun.config_text_for(scenario, window=window))
     fw_port, device_port, host_port, listen_port, mavlink_port = (free_udp_port() for _ in range(5))
     proxy = ProxyProcess(mode_name, host_port, listen_port, fw_port, device_port)
     fw = None
+    # its stderr to a file: a pipe nobody reads during the run could fill and stop it
+    fw_stderr = tmp_path / f"rins-fw-{mode_name}.stderr"
     try:
-        fw = subprocess.Popen([str(FIRMWARE), "--config", str(conf), "--can",
-                               f"udp:127.0.0.1:{fw_port}:{device_port}", "--mavlink",
-                               f"udp:127.0.0.1:{mavlink_port}", "--quiet"], stderr=subprocess.PIPE, text=True)
+        with open(fw_stderr, "w") as err:  # (the firmware keeps its own descriptor)
+            fw = subprocess.Popen([str(FIRMWARE), "--config", str(conf), "--can",
+                                   f"udp:127.0.0.1:{fw_port}:{device_port}", "--mavlink",
+                                   f"udp:127.0.0.1:{mavlink_port}"], stderr=err)
         yield AttachedDevice(f"udp:127.0.0.1:{listen_port}:{host_port}"), mavlink_port, proxy
     finally:
         # both processes stopped however the run ended (killed if they do not stop when asked)
         if fw is not None:
+            time.sleep(PROXY_DRAIN_S)
             fw.terminate()
             try:
-                fw.communicate(timeout=10)
+                fw.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 fw.kill()
-                fw.communicate()
+                fw.wait()
+            proxy.firmware_exit_report = fw_stderr.read_text(errors="replace")
         time.sleep(0.2)
         proxy.stop()

@@ -110,7 +110,13 @@ def test_ten_minutes_through_the_proxy_lose_nothing_and_equal_sil(mode, tmp_path
     assert_bit_identical_to_sil(r, s, ten_minute_sil.by_time)
     # every frame the proxy added is counted where it arrived
     assert fwc["imu_duplicate"] == wire["imu_frames"] - s.n_steps
-    assert fwc["unknown_frames"] == to_device["foreign_added"]
+    # (the run's last FW_STATUS may come before foreign frames sorted behind
+    # RUN_END; the firmware's own counts at exit, once the proxy has
+    # delivered what it held, have them all)
+    assert fwc["unknown_frames"] <= to_device["foreign_added"]
+    exit_unknown = re.search(r"unknown (\d+)", proxy.firmware_exit_report)
+    assert exit_unknown is not None, proxy.firmware_exit_report[-2000:]
+    assert int(exit_unknown.group(1)) == to_device["foreign_added"]
     assert fwc["imu_reordered"] <= wire["imu_after_later"]  # what came after a later one, put back
     if mode in ("cannelloni", "delay", "mixed"):
         assert wire["imu_after_later"] > 0 and fwc["imu_reordered"] > 0  # the transport did reorder
