@@ -269,7 +269,8 @@ def bench_sim() -> None:
             k += n
         return wall, cpu, digests, total
 
-    wall, cpu, digests, total = timed(Simulation(s, chunk_steps=50_000, recycle=1), math.inf)  # every chunk
+    compiled = Simulation(s, chunk_steps=50_000, recycle=1)
+    wall, cpu, digests, total = timed(compiled, math.inf)  # every chunk
     wall_numpy, cpu_numpy, digests_numpy, _ = timed(reference.Simulation(s, chunk_steps=50_000), compared_chunks)
     if digests_numpy != digests[:compared_chunks]:
         raise RuntimeError("the compiled simulator's counts differ from the numpy reference's")
@@ -278,7 +279,9 @@ def bench_sim() -> None:
     cpu_ns_first = statistics.median(cpu[:compared_chunks]) * 1e9
     ns_numpy, cpu_ns_numpy = statistics.median(wall_numpy) * 1e9, statistics.median(cpu_numpy) * 1e9
     emit("sim_imu_ns_per_sample", ns, f"median over {len(wall)} chunks of 50000 (24 h); mean "
-         f"{total / s.n_steps * 1e9:.0f}; CPU {cpu_ns:.0f} ns/sample over its threads; kernels ready "
+         f"{total / s.n_steps * 1e9:.0f}; {compiled.thread_choice.chunks[True]} chunks in two threads, "
+         f"{compiled.thread_choice.chunks[False]} in one (the faster measured); CPU {cpu_ns:.0f} ns/sample over "
+         f"its threads; kernels ready "
          f"in {warm_s:.1f} s; goal <= 60")
     emit("sim_imu_speedup_vs_numpy", ns_numpy / ns_first,
          f"numpy reference {ns_numpy:.0f} ns/sample (median, CPU {cpu_ns_numpy:.0f}) over the first "

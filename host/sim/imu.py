@@ -45,6 +45,7 @@ from . import earth, kernels
 from .installation import measurement_matrix
 from .rng import Sfc64Stream
 from .scenario import Scenario, TriadConfig
+from .table_trig import table_cos_sin
 from .trajectory import Trajectory, TruthState
 
 # Gauss-Legendre nodes and weights on [0, 1]
@@ -128,6 +129,7 @@ class IdealIncrements:
         self.step_s = step_s
         self._reuse = reuse
         self._buffer = np.empty((0, 3))
+        self._trig = np.empty((2, 0))  # cos and sin of the table angle (scratch)
         if trajectory.stationary:
             omega_b, f_b = body_rate_and_specific_force(trajectory.state(np.zeros(1)))
             self._omega_b = np.ascontiguousarray(omega_b[0])
@@ -159,12 +161,16 @@ class IdealIncrements:
             dtheta, dv = self._buffer[:n], self._buffer[n : 2 * n]
         if n == 0:
             return dtheta, dv
+        if self._trig.shape[1] < n:
+            self._trig = np.empty((2, n))
+        trig = self._trig
         steady = kernels.steady_table(omega_prev, accel)
         omega_steady = float(omega_prev[0])
 
         def part(lo: int, hi: int) -> None:
             kernels.stationary_increments(theta_prev[lo:hi], omega_prev[lo:hi], accel[lo:hi], steady, omega_steady,
-                                          self.step_s, self._omega_b, self._f_b, dtheta[lo:hi], dv[lo:hi])
+                                          self.step_s, self._omega_b, self._f_b, dtheta[lo:hi], dv[lo:hi],
+                                          trig[0, lo:hi], trig[1, lo:hi])
 
         if worker is None:
             if worker_first is not None:
@@ -198,8 +204,7 @@ def moving_increments(
     steady = bool(np.all(accel == 0.0)) and bool(np.all(omega_prev == omega_prev[0]))
     # (a == 0 makes the acceleration term exactly 0.0: the same bits either way)
     table_turn = omega_prev * step_s if steady else omega_prev * step_s + 0.5 * accel * step_s * step_s
-    c0 = np.cos(theta_prev)
-    s0 = np.sin(theta_prev)
+    c0, s0 = table_cos_sin(theta_prev)
     node_cs = []
     for x in _GL_X:
         tau = x * step_s

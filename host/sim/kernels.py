@@ -4,7 +4,8 @@ Each kernel is the loop form of numpy expressions in imu.py and
 turntable.py, written to give their bits: the same IEEE operations on the
 same operands in the same order (a*b + c is two roundings here as there; no
 pairwise sums: numpy's cumulative sums run in order too), the same library
-calls (cos, sin, exp and log1pf of the C library), the same precisions
+calls (cos, sin, exp and log1pf of the C library; the table angle's cos and
+sin are the simulator's own, table_trig.py in numpy), the same precisions
 (single-precision noise draws, the turntable angle summed in x87 extended
 precision as np.longdouble is).  tests/python/test_sim_reference.py holds
 them to the numpy implementation they replaced (reference.py).
@@ -115,6 +116,72 @@ def scheme_accelerations(head, period, first_step, out):
             out[i] = period[(k - n_head) % n_period]
 
 
+# ------------------------------------------ cos and sin of the table angle
+# The simulator's own (stream 2, docs/simulator.md), not the C library's:
+# one call of glibc's sin and cos was 10-13 ns a sample, these ~4 (scalar;
+# 1.7 a sample in a vectorised loop).  Cody-Waite reduction by pi/2 in
+# four parts and the minimax polynomials on [-pi/4, pi/4] of the firmware's
+# rins_libm.c (its constants, in hex: tests/python/test_table_trig.py holds
+# them equal to that file's), in plain double arithmetic, without its
+# double-double tail: within 2.5 ulp of the true value (the library's:
+# within 1), which at the 1e-8 rad of a gyro lsb is nothing.  k PIO2_i is
+# exact for |k| < 2^21 (i = 1..3), so beyond TABLE_TRIG_LIMIT_RAD (a table
+# turning 24 h at 5.5 rev/s) and for a NaN the library's functions are used.
+# table_trig.py has the same operations in numpy (the reference's, and the
+# moving vehicle's), bit for bit.
+
+PIO2_1 = float.fromhex("0x1.921fb54400000p+0")
+PIO2_2 = float.fromhex("0x1.0b4611a600000p-34")
+PIO2_3 = float.fromhex("0x1.3198a2e000000p-69")
+PIO2_4 = float.fromhex("0x1.b839a252049c1p-104")
+TWO_OVER_PI = float.fromhex("0x1.45f306dc9c883p-1")
+SIN_0 = float.fromhex("-0x1.5555555555548p-3")
+SIN_1 = float.fromhex("0x1.111111110f730p-7")
+SIN_2 = float.fromhex("-0x1.a01a019be921cp-13")
+SIN_3 = float.fromhex("0x1.71de35552bdaep-19")
+SIN_4 = float.fromhex("-0x1.ae5e4b847c84ep-26")
+SIN_5 = float.fromhex("0x1.5d8b55cc461a6p-33")
+COS_0 = float.fromhex("0x1.555555555554cp-5")
+COS_1 = float.fromhex("-0x1.6c16c16c1521fp-10")
+COS_2 = float.fromhex("0x1.a01a019cbf629p-16")
+COS_3 = float.fromhex("-0x1.27e4f812b6681p-22")
+COS_4 = float.fromhex("0x1.1ee9f1528a8d2p-29")
+COS_5 = float.fromhex("-0x1.8fb130f732c81p-37")
+TABLE_TRIG_LIMIT_RAD = 3.0e6  # < 2^21 pi / 2 = 3.29e6
+
+
+@kernel(inline="always")
+def _table_cos_sin_reduced(x):
+    """(cos x, sin x) for |x| < TABLE_TRIG_LIMIT_RAD, without a branch (so
+    that a loop of them is vectorised); anything for larger x."""
+    k = np.rint(x * TWO_OVER_PI)
+    r = (((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3) - k * PIO2_4
+    z = r * r
+    sin_r = r + (r * z) * (SIN_0 + z * (SIN_1 + z * (SIN_2 + z * (SIN_3 + z * (SIN_4 + z * SIN_5)))))
+    cos_r = (1.0 - 0.5 * z) + (z * z) * (COS_0 + z * (COS_1 + z * (COS_2 + z * (COS_3 + z * (COS_4 + z * COS_5)))))
+    quadrant = np.int64(k) & 3  # x = k pi/2 + r
+    odd = (quadrant & 1) == 1
+    cos_x = sin_r if odd else cos_r
+    sin_x = cos_r if odd else sin_r
+    cos_x = -cos_x if (quadrant == 1 or quadrant == 2) else cos_x
+    sin_x = -sin_x if quadrant >= 2 else sin_x
+    return cos_x, sin_x
+
+
+@kernel
+def table_cos_sin(theta, cos_out, sin_out):
+    """cos_out[i], sin_out[i] = cos and sin of theta[i] (see above)."""
+    beyond = 0
+    for i in range(theta.size):
+        cos_out[i], sin_out[i] = _table_cos_sin_reduced(theta[i])
+        beyond += 0 if abs(theta[i]) < TABLE_TRIG_LIMIT_RAD else 1
+    if beyond:
+        for i in range(theta.size):
+            if not abs(theta[i]) < TABLE_TRIG_LIMIT_RAD:
+                cos_out[i] = math.cos(theta[i])
+                sin_out[i] = math.sin(theta[i])
+
+
 # ------------------------------------------------------- ideal increments
 
 @kernel(inline="always")
@@ -152,8 +219,10 @@ def steady_table(omega_prev, accel):
 
 
 @kernel
-def stationary_increments(theta_prev, omega_prev, accel, steady, omega_steady, step_s, omega_b, f_b, dtheta, dv):
-    """imu.IdealIncrements for a vehicle at rest, per sample: (n, 3) each.
+def stationary_increments(theta_prev, omega_prev, accel, steady, omega_steady, step_s, omega_b, f_b, dtheta, dv,
+                          cos_theta, sin_theta):
+    """imu.IdealIncrements for a vehicle at rest, per sample: (n, 3) each;
+    cos_theta and sin_theta (n,) are scratch.
 
     `steady` (steady_table of the whole chunk): as in the numpy path, the
     step averages are then those of the chunk's first rate, omega_steady,
@@ -164,13 +233,14 @@ def stationary_increments(theta_prev, omega_prev, accel, steady, omega_steady, s
     w0, w1, w2 = omega_b[0], omega_b[1], omega_b[2]
     f0, f1, f2 = f_b[0], f_b[1], f_b[2]
     mean_cos, mean_sin = _mean_cos_sin_delta(omega_steady, 0.0, omega_steady * step_s, step_s)
+    table_cos_sin(theta_prev, cos_theta, sin_theta)
     for k in range(n):
         om = omega_prev[k]
         a = accel[k]
         if not steady:
             mean_cos, mean_sin = _mean_cos_sin_delta(om, a, om * step_s, step_s)
-        c0 = math.cos(theta_prev[k])
-        s0 = math.sin(theta_prev[k])
+        c0 = cos_theta[k]
+        s0 = sin_theta[k]
         cw = c0 * mean_cos - s0 * mean_sin
         sw = s0 * mean_cos + c0 * mean_sin
         turn = om * step_s if steady else om * step_s + 0.5 * a * step_s * step_s

@@ -4,6 +4,11 @@ path (tests/python/test_sim_reference.py) and its speed peer (`make bench`,
 sim_imu_speedup_vs_numpy).  Do not change it to follow the simulator: it is
 the yardstick the simulator's counts and encoder readings are held to.
 
+One change, versioned (stream 2, docs/simulator.md): the table angle's cos
+and sin are the simulator's own functions (table_trig.py, the same
+operations as the compiled kernel's), where stream 1 took numpy's np.cos and
+np.sin; everything else is as in 0ac5e10.
+
 Only what the compiled path replaced is copied here: the turntable's
 per-step plan and propagation, the stationary ideal increments, the triads'
 error model and quantisation, the encoder, the chunk loop.  The rest (the
@@ -24,6 +29,7 @@ from . import imu, simulation, turntable
 from .imu import _GL_W, _GL_X, GM_UPDATE_S, INT32_MAX, body_rate_and_specific_force, moving_increments
 from .scenario import Scenario, TriadConfig, TurntableConfig
 from .simulation import SimChunk
+from .table_trig import table_cos_sin
 from .trajectory import Trajectory
 from .turntable import ENCODER_COUNTS, ENCODER_RAD_PER_COUNT, TWO_PI, SchemePlan, TurntableState, angle_at
 
@@ -56,8 +62,7 @@ def ideal_increments(trajectory: Trajectory, t_start: np.ndarray, step_s: float,
         return moving_increments(trajectory, t_start, step_s, theta_prev, omega_prev, accel)
     steady = bool(np.all(accel == 0.0)) and bool(np.all(omega_prev == omega_prev[0]))
     table_turn = omega_prev * step_s if steady else omega_prev * step_s + 0.5 * accel * step_s * step_s
-    c0 = np.cos(theta_prev)
-    s0 = np.sin(theta_prev)
+    c0, s0 = table_cos_sin(theta_prev)
     omega_b, f_b = body_rate_and_specific_force(trajectory.state(np.zeros(1)))
     omega_b = omega_b[0]
     f_b = f_b[0]

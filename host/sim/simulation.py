@@ -9,6 +9,9 @@ steps that are multiples of `output_every`.
 
 from __future__ import annotations
 
+import statistics
+import time
+from collections import deque
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -23,10 +26,57 @@ from .turntable import Encoder, SchemePlan, TurntableState, propagate_from
 # Below this many steps a chunk is measured in one thread (handing work to
 # the worker costs more than it saves).
 PARALLEL_MIN_STEPS = 2048
-# The worker's share of the ideal increments, beside the encoder (which
-# costs about 0.4 of the ideal increments a sample, measured: 8 against
-# 19 ns): (1 - 0.4) / 2, so that both threads end the first phase together.
-WORKER_SHARE_OF_IDEAL = 0.3
+# The worker's share of the ideal increments, beside the encoder, so that
+# both threads end the first phase together: none, since the table angle's
+# cos and sin are the simulator's own (the encoder costs a little more than
+# all of the ideal increments, measured: 7.9 against 6.7 ns a sample).
+WORKER_SHARE_OF_IDEAL = 0.0
+# Whether two threads pay is measured as the run goes (ThreadChoice): the
+# other way is tried every PROBE_EVERY chunks, and the faster over the last
+# PROBE_MEMORY chunks of each kept.
+PROBE_EVERY = 8
+PROBE_MEMORY = 3
+
+
+class ThreadChoice:
+    """Two threads or one for the next chunk, from how long recent chunks
+    took each way.
+
+    Two threads are not always faster: on a virtual machine whose two vCPUs
+    are at times placed on one physical core (hyperthreads of the host),
+    each runs at half speed, and a chunk in two threads took 110 ns a
+    sample against 84 in one, where minutes later it took 55.  So each way
+    is timed (wall clock a sample), the faster of the two kept, and the
+    other tried again every `probe_every` chunks.  The counts do not depend
+    on it (the chunking test runs both ways)."""
+
+    def __init__(self, probe_every: int = PROBE_EVERY, memory: int = PROBE_MEMORY):
+        if probe_every < 2:
+            raise ValueError(f"probe_every: allowed 2 or more chunks, not {probe_every}")
+        self.probe_every = probe_every
+        self._recent: dict[bool, deque[float]] = {True: deque(maxlen=memory), False: deque(maxlen=memory)}
+        self._asked = 0
+        self.chunks = {True: 0, False: 0}  # chunks measured each way
+
+    def faster(self) -> bool:
+        """The way with the lower median time a sample so far (two threads
+        while either way is untried)."""
+        if not self._recent[True] or not self._recent[False]:
+            return True
+        return statistics.median(self._recent[True]) <= statistics.median(self._recent[False])
+
+    def next(self) -> bool:
+        """True: measure the next chunk in two threads."""
+        self._asked += 1
+        for way in (True, False):  # each way once first
+            if not self._recent[way]:
+                return way
+        best = self.faster()
+        return (not best) if self._asked % self.probe_every == 0 else best
+
+    def record(self, parallel: bool, seconds_per_sample: float) -> None:
+        self._recent[parallel].append(seconds_per_sample)
+        self.chunks[parallel] += 1
 
 
 @dataclass
@@ -63,7 +113,9 @@ class Simulation:
     """Streams a scenario in chunks of `chunk_steps` samples.  parallel=False
     computes every chunk in the calling thread (for a caller that already
     gives the simulator a thread of its own, or a batch worker held to one
-    core); the counts are the same either way.
+    core); parallel=True lets `thread_choice` (a ThreadChoice) take each
+    chunk in two threads or one, whichever it measures faster; the counts
+    are the same either way.
 
     recycle = k > 0: the per-sample arrays of a chunk (counts, encoder
     readings, table rates) are written again k chunks later, for a consumer
@@ -73,7 +125,8 @@ class Simulation:
     arrays every chunk, which a caller may keep."""
 
     def __init__(self, scenario: Scenario, chunk_steps: int = 50_000, output_every: int | None = None,
-                 keep_ideal: bool = False, turntable_source=None, parallel: bool = True, recycle: int = 0):
+                 keep_ideal: bool = False, turntable_source=None, parallel: bool = True, recycle: int = 0,
+                 thread_choice: ThreadChoice | None = None):
         self.scenario = scenario
         self.step_s = scenario.step_s
         self.n_steps = scenario.n_steps
@@ -81,6 +134,7 @@ class Simulation:
         self.output_every = output_every or max(1, int(round(scenario.rate_hz / scenario.navigation.output_rate_hz)))
         self.keep_ideal = keep_ideal
         self.parallel = parallel
+        self.thread_choice = thread_choice if thread_choice is not None else ThreadChoice()
         self.trajectory = make_trajectory(scenario.initial, scenario.trajectory, scenario.duration_s)
         self.ideal_increments = IdealIncrements(self.trajectory, self.step_s, reuse=not keep_ideal)
         # Where the table's per-step accelerations come from: the scenario's
@@ -119,6 +173,7 @@ class Simulation:
 
     def chunk(self, first: int, n: int) -> SimChunk:
         """Steps first .. first + n - 1; chunks must be asked for in order."""
+        started = time.perf_counter()
         step = self.step_s
         arrays = None
         if self._ring and n <= self.chunk_steps:
@@ -138,8 +193,10 @@ class Simulation:
         # worker while this one does the gyros.  The triads and the encoder
         # have random streams of their own, and samples of the ideal
         # increments are independent, so the result does not depend on the
-        # threads.  Short chunks (HIL blocks) are cheaper done in one thread.
-        parallel = self.parallel and n >= PARALLEL_MIN_STEPS
+        # threads.  Short chunks (HIL blocks) are cheaper done in one thread;
+        # longer ones are timed, for the choice of the next.
+        timed = self.parallel and n >= PARALLEL_MIN_STEPS
+        parallel = timed and self.thread_choice.next()
         gyro_out = accel_out = encoder_out = None
         if arrays is not None:
             gyro_out, accel_out, encoder_out = arrays.gyro_counts[:n], arrays.accel_counts[:n], arrays.encoder_rad[:n]
@@ -160,6 +217,8 @@ class Simulation:
             gyro_counts = self.gyro.measure(dtheta, first, gyro_out)
             accel_counts = self.accel.measure(dv, first, accel_out)
 
+        if timed:
+            self.thread_choice.record(parallel, (time.perf_counter() - started) / n)
         first_output = -(-first // self.output_every) * self.output_every
         out_steps = np.arange(first_output, first + n, self.output_every)
         truth = self.trajectory.state(out_steps * step)

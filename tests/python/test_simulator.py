@@ -14,7 +14,7 @@ from rins.sil import run_sil
 from rins.sim import earth, units
 from rins.sim.rotations import dcm_b_s
 from rins.sim.scenario import Scenario, TrajectoryConfig, TriadConfig, TurntableConfig
-from rins.sim.simulation import Simulation
+from rins.sim.simulation import Simulation, ThreadChoice
 from rins.sim.turntable import (
     MODE_RATE,
     Command,
@@ -253,17 +253,31 @@ def test_quantisation_conserves_the_remainder():
         assert np.all(excess >= -1e-6) and np.all(excess < 1 + 1e-6)  # within one lsb, always
 
 
+class _FixedChoice(ThreadChoice):
+    """A ThreadChoice whose answers are given (cycled), whatever the timings."""
+
+    def __init__(self, answers: list[bool]):
+        super().__init__()
+        self.answers = answers
+
+    def next(self) -> bool:
+        self._asked += 1
+        return self.answers[(self._asked - 1) % len(self.answers)]
+
+
 @pytest.mark.parametrize("trajectory", [SHIP, TrajectoryConfig()], ids=["ship", "stationary"])
 def test_chunking_threads_and_recycling_do_not_change_a_bit(trajectory):
-    """Chunks of 3000 steps run in two threads (PARALLEL_MIN_STEPS), of
-    1000 and 777 in one; parallel=False and recycled arrays in between."""
+    """Chunks of 3000 steps run in two threads (PARALLEL_MIN_STEPS) every
+    time, or one time in two, of 1000 and 777 in one; parallel=False and
+    recycled arrays in between."""
     s = Scenario(
         duration_s=30.0, trajectory=trajectory,
         turntable=replace(SPIN, encoder_noise_rad=1e-5, encoder_resolution_rad=1e-6),
         gyro=TriadConfig(noise=(1e-6,) * 3, bias_instability=(1e-7,) * 3, correlation_time_s=60.0),
         accel=TriadConfig(lsb=1e-9, noise=(1e-5,) * 3))
     runs = []
-    sims = [Simulation(s, chunk_steps=3000), Simulation(s, chunk_steps=1000), Simulation(s, chunk_steps=777),
+    sims = [Simulation(s, chunk_steps=3000, thread_choice=_FixedChoice([True])), Simulation(s, chunk_steps=1000),
+            Simulation(s, chunk_steps=777), Simulation(s, chunk_steps=3000, thread_choice=_FixedChoice([False, True])),
             Simulation(s, chunk_steps=3000, parallel=False), Simulation(s, chunk_steps=2500, recycle=1),
             Simulation(replace(s, duration_s=0.5), chunk_steps=1)]
     for sim in sims:
@@ -275,6 +289,26 @@ def test_chunking_threads_and_recycling_do_not_change_a_bit(trajectory):
             assert a.tobytes() == b.tobytes()
     for a, b in zip(runs[0], runs[-1]):
         assert a[: b.shape[0]].tobytes() == b.tobytes()
+
+
+def test_thread_choice_tries_both_ways_keeps_the_faster_and_probes_the_other():
+    choice = ThreadChoice(probe_every=4, memory=3)
+    ways = []
+    for _ in range(12):
+        way = choice.next()
+        ways.append(way)
+        choice.record(way, 1.0 if way else 2.0)  # two threads twice as fast
+    # each way once (two threads first), then the faster, and the other every fourth chunk
+    assert ways == [True, False, True, False, True, True, True, False, True, True, True, False]
+    assert choice.faster() is True
+    # one thread becomes the faster: a median of three needs two slow chunks of the other way
+    for _ in range(40):
+        way = choice.next()
+        choice.record(way, 5.0 if way else 2.0)
+    assert choice.faster() is False
+    assert [choice.next() for _ in range(4)].count(True) == 1  # the probe
+    with pytest.raises(ValueError, match="probe_every"):
+        ThreadChoice(probe_every=1)
 
 
 def test_seed_makes_runs_identical_and_distinct():
