@@ -506,23 +506,31 @@ def triad_counts(x, e, bias, sigma, use_noise, noise_state, gm_nodes, gm_first_n
 
 @kernel
 def encoder_readings(at_sample, theta, omega, accel, tau, bias, noise_f32, use_noise, noise_state, resolution,
-                     inv_resolution, inv_two_pi, two_pi, rad_per_count, inv_rad_per_count, counts_per_turn, out):
+                     inv_resolution, inv_two_pi, two_pi, rad_per_count, inv_rad_per_count, counts_per_turn, draws,
+                     out):
     """Encoder.read: the angle theta (at_sample) or tau after (theta, omega,
     accel) (angle_at), + bias, + noise_f32 * draw in single precision (when
     use_noise: a standard normal a sample from noise_state, an
     Sfc64Stream's, updated), rounded to the resolution (when > 0), wrapped
-    to one turn and rounded to whole counts."""
-    q0, q1, q2, q3, qh, qb = (noise_state[0], noise_state[1], noise_state[2], noise_state[3], noise_state[4],
-                              noise_state[5])
-    for k in range(out.size):
+    to one turn and rounded to whole counts.  draws (n,) float32 is
+    scratch: the draws are made first, in order, so that the rest is a loop
+    without a dependency from sample to sample (vectorised)."""
+    n = out.size
+    if use_noise:
+        q0, q1, q2, q3, qh, qb = (noise_state[0], noise_state[1], noise_state[2], noise_state[3], noise_state[4],
+                                  noise_state[5])
+        for k in range(n):
+            draws[k], q0, q1, q2, q3, qh, qb = _standard_normal_f32(q0, q1, q2, q3, qh, qb)
+        noise_state[0], noise_state[1], noise_state[2] = q0, q1, q2
+        noise_state[3], noise_state[4], noise_state[5] = q3, qh, qb
+    for k in range(n):
         if at_sample:
             r = theta[k]
         else:
             r = theta[k] + omega[k] * tau + 0.5 * accel[k] * tau * tau
         r += bias
         if use_noise:
-            draw, q0, q1, q2, q3, qh, qb = _standard_normal_f32(q0, q1, q2, q3, qh, qb)
-            r += np.float64(noise_f32 * draw)
+            r += np.float64(noise_f32 * draws[k])
         if resolution > 0.0:
             r *= inv_resolution
             r += 0.5
@@ -539,5 +547,3 @@ def encoder_readings(at_sample, theta, omega, accel, tau, bias, noise_f32, use_n
         if r < 0.0:
             r += counts_per_turn
         out[k] = r * rad_per_count
-    noise_state[0], noise_state[1], noise_state[2] = q0, q1, q2
-    noise_state[3], noise_state[4], noise_state[5] = q3, qh, qb

@@ -27,10 +27,10 @@ from .turntable import Encoder, SchemePlan, TurntableState, propagate_from
 # the worker costs more than it saves).
 PARALLEL_MIN_STEPS = 2048
 # The worker's share of the ideal increments, beside the encoder, so that
-# both threads end the first phase together: none, since the table angle's
-# cos and sin are the simulator's own (the encoder costs a little more than
-# all of the ideal increments, measured: 7.9 against 6.7 ns a sample).
-WORKER_SHARE_OF_IDEAL = 0.0
+# both threads end the first phase together: the encoder costs about 0.7
+# of the ideal increments a sample (measured: 5.2 against 7.4 ns), so
+# (1 - 0.7) / 2.
+WORKER_SHARE_OF_IDEAL = 0.15
 # Whether two threads pay is measured as the run goes (ThreadChoice): the
 # other way is tried every PROBE_EVERY chunks, and the faster over the last
 # PROBE_MEMORY chunks of each kept.

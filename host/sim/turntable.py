@@ -255,6 +255,7 @@ class Encoder:
         self.step_s = step_s
         self._stream = Sfc64Stream(rng) if config.encoder_noise_rad > 0.0 else None
         self._no_stream = np.zeros(kernels.STATE_WORDS, dtype=np.uint64)
+        self._draws = np.empty(0, dtype=np.float32)  # the kernel's scratch
 
     def read(self, theta_prev, omega_prev, accel, theta_next, omega_next, accel_next,
              out: np.ndarray | None = None) -> np.ndarray:
@@ -277,12 +278,15 @@ class Encoder:
         # noise in single precision: plenty for an angle noise
         resolution = c.encoder_resolution_rad
         out = np.empty(n) if out is None else out
+        if self._draws.shape[0] < n:
+            self._draws = np.empty(n, dtype=np.float32)
+        draws = self._draws
         kernels.encoder_readings(at_sample, theta, np.ascontiguousarray(omega, dtype=float),
                                  np.ascontiguousarray(accel_at, dtype=float), tau, c.encoder_bias_rad,
                                  np.float32(c.encoder_noise_rad), self._stream is not None,
                                  self._no_stream if self._stream is None else self._stream.state, resolution,
                                  1.0 / resolution if resolution > 0.0 else 0.0, 1.0 / TWO_PI, TWO_PI,
-                                 ENCODER_RAD_PER_COUNT, 1.0 / ENCODER_RAD_PER_COUNT, float(ENCODER_COUNTS), out)
+                                 ENCODER_RAD_PER_COUNT, 1.0 / ENCODER_RAD_PER_COUNT, float(ENCODER_COUNTS), draws, out)
         return out
 
 
