@@ -261,3 +261,33 @@ def test_a_ctrl_c_while_a_batch_goes_to_the_recorder_process_leaves_it_whole(tmp
                           capture_output=True, text=True, cwd=REPO, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["messages", str(1000 * 50), "complete", "False"]
+
+
+@pytest.mark.parametrize("name", ["can.log.gz", "can.log"])
+def test_a_ctrl_c_while_the_candump_log_is_written_is_raised_after_the_batch(tmp_path, name):
+    """The Ctrl-C comes in the middle of a batch (sent by the log's own
+    write, at the 40th message of 100): it is raised once the batch is
+    written, and the log reads back whole (a gzip log cut inside GzipFile's
+    write fails its CRC check)."""
+    from rins.link.hil.canlog import CanLog
+
+    log = CanLog(tmp_path / name, flush_every=100)
+    real, written = log._logger, []
+
+    def write(msg):
+        real(msg)
+        written.append(msg)
+        if len(written) == 40:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    log._logger = write
+    with pytest.raises(KeyboardInterrupt):
+        for k in range(150):
+            log(can.Message(arbitration_id=0x100 + k % 7, data=bytes([k % 256] * 8), timestamp=1.0 + k * 0.01,
+                            channel="rins"))
+    assert len(written) == 100  # the whole batch, then the interrupt (the 101st message was never given)
+    log._logger = real
+    log.stop()
+    log.stop()  # once
+    back = list(can.LogReader(str(tmp_path / name)))
+    assert [m.data[0] for m in back] == list(range(100))

@@ -15,6 +15,7 @@ MAVLink); docs/hil.md lists them.
     sources     SimulatedSamples, LoggedSamples: where the samples come from (simulator or a log)
     truth       TruthSource: what the rows are compared with (the scenario, a log's columns, none)
     bus         open_bus, Sender: the transport, the python-can Bus, batching
+    canlog      CanLog: the run's candump log, written in batches a Ctrl-C cannot cut
     device      Device, FirmwareProcess, AttachedDevice, parse_attach_spec: the device under test
     receive     DeviceReports: the device's frames decoded and counted (acks, commands, status)
     outputs     TelemetryRecorder, RecorderProcess: the run folder (host/io) streamed to disk
@@ -41,6 +42,7 @@ _EXPORTS = {
     "sources": ("SampleSource", "SimulatedSamples", "LoggedSamples"),
     "truth": ("TruthSource",),
     "bus": ("open_bus", "Sender", "parse_can_spec", "check_can_transport"),
+    "canlog": ("CanLog",),
     "device": ("Device", "FirmwareProcess", "AttachedDevice", "parse_attach_spec"),
     "receive": ("DeviceReports",),
     "outputs": ("TelemetryRecorder", "RecorderProcess"),
@@ -64,6 +66,7 @@ def __getattr__(name: str):
 if TYPE_CHECKING:
     from .alignment import alignment_from_telemetry, format_alignment_from_telemetry  # noqa: F401
     from .bus import Sender, check_can_transport, open_bus, parse_can_spec  # noqa: F401
+    from .canlog import CanLog  # noqa: F401
     from .config import firmware_config_text  # noqa: F401
     from .device import AttachedDevice, Device, FirmwareProcess, parse_attach_spec  # noqa: F401
     from .errors import BusUnavailable, HilError, HilInterrupted  # noqa: F401

@@ -43,6 +43,7 @@ from ..mavlink_monitor import MavlinkMonitor
 from ..signing import read_key_file
 from ..tlog import TlogWriter
 from .bus import Sender
+from .canlog import CanLog
 from .config import firmware_config_text
 from .device import AttachedDevice, Device, FirmwareProcess
 from .errors import HilError, HilInterrupted
@@ -190,7 +191,7 @@ class HilRun:
             raise HilError(f"{self.device.label} opened without its {'bus' if bus is None else 'MAVLink monitor'}")
         if self.can_log != "off":
             assert o.out is not None
-            self.logger = can.Logger(str(o.out / self._can_log_name))
+            self.logger = CanLog(o.out / self._can_log_name)
         self.opened = Opened(self.monitor, self.recorder, bus, Sender(bus, self.logger))
 
     @property
