@@ -159,7 +159,8 @@ def _table_cos_sin_reduced(x):
     z = r * r
     sin_r = r + (r * z) * (SIN_0 + z * (SIN_1 + z * (SIN_2 + z * (SIN_3 + z * (SIN_4 + z * SIN_5)))))
     cos_r = (1.0 - 0.5 * z) + (z * z) * (COS_0 + z * (COS_1 + z * (COS_2 + z * (COS_3 + z * (COS_4 + z * COS_5)))))
-    quadrant = np.int64(k) & 3  # x = k pi/2 + r
+    # x = k pi/2 + r; k taken as 0 where it would not convert (NaN, infinities, huge: replaced afterwards)
+    quadrant = np.int64(k if abs(x) < TABLE_TRIG_LIMIT_RAD else 0.0) & 3
     odd = (quadrant & 1) == 1
     cos_x = sin_r if odd else cos_r
     sin_x = cos_r if odd else sin_r
@@ -169,7 +170,7 @@ def _table_cos_sin_reduced(x):
 
 
 @kernel
-def table_cos_sin(theta, cos_out, sin_out):
+def table_cos_sin_into(theta, cos_out, sin_out):
     """cos_out[i], sin_out[i] = cos and sin of theta[i] (see above)."""
     beyond = 0
     for i in range(theta.size):
@@ -233,7 +234,7 @@ def stationary_increments(theta_prev, omega_prev, accel, steady, omega_steady, s
     w0, w1, w2 = omega_b[0], omega_b[1], omega_b[2]
     f0, f1, f2 = f_b[0], f_b[1], f_b[2]
     mean_cos, mean_sin = _mean_cos_sin_delta(omega_steady, 0.0, omega_steady * step_s, step_s)
-    table_cos_sin(theta_prev, cos_theta, sin_theta)
+    table_cos_sin_into(theta_prev, cos_theta, sin_theta)
     for k in range(n):
         om = omega_prev[k]
         a = accel[k]

@@ -47,8 +47,9 @@ class ThreadChoice:
     each runs at half speed, and a chunk in two threads took 110 ns a
     sample against 84 in one, where minutes later it took 55.  So each way
     is timed (wall clock a sample), the faster of the two kept, and the
-    other tried again every `probe_every` chunks.  The counts do not depend
-    on it (the chunking test runs both ways)."""
+    other tried again every `probe_every` chunks.  The first chunk timed is
+    not counted: it pays for loading (or compiling) the kernels.  The counts
+    do not depend on any of it (the chunking test runs both ways)."""
 
     def __init__(self, probe_every: int = PROBE_EVERY, memory: int = PROBE_MEMORY):
         if probe_every < 2:
@@ -56,11 +57,12 @@ class ThreadChoice:
         self.probe_every = probe_every
         self._recent: dict[bool, deque[float]] = {True: deque(maxlen=memory), False: deque(maxlen=memory)}
         self._asked = 0
+        self._warmed_up = False
         self.chunks = {True: 0, False: 0}  # chunks measured each way
 
-    def faster(self) -> bool:
-        """The way with the lower median time a sample so far (two threads
-        while either way is untried)."""
+    def two_threads_faster(self) -> bool:
+        """Whether two threads have the lower median time a sample so far
+        (True while either way is untried)."""
         if not self._recent[True] or not self._recent[False]:
             return True
         return statistics.median(self._recent[True]) <= statistics.median(self._recent[False])
@@ -71,12 +73,15 @@ class ThreadChoice:
         for way in (True, False):  # each way once first
             if not self._recent[way]:
                 return way
-        best = self.faster()
+        best = self.two_threads_faster()
         return (not best) if self._asked % self.probe_every == 0 else best
 
     def record(self, parallel: bool, seconds_per_sample: float) -> None:
-        self._recent[parallel].append(seconds_per_sample)
         self.chunks[parallel] += 1
+        if not self._warmed_up:
+            self._warmed_up = True
+            return
+        self._recent[parallel].append(seconds_per_sample)
 
 
 @dataclass

@@ -1,5 +1,5 @@
 """cos and sin of the turntable angle, in numpy: the same operations as
-kernels.table_cos_sin (the simulator's own functions, not the C library's:
+kernels.table_cos_sin_into (the simulator's own functions, not the C library's:
 see kernels.py), element by element, so that the numpy reference and the
 moving vehicle's increments give the compiled kernels' bits."""
 
@@ -30,7 +30,7 @@ from .kernels import (
 
 
 def table_cos_sin(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(cos theta, sin theta), element-wise, as kernels.table_cos_sin."""
+    """(cos theta, sin theta), element-wise, as kernels.table_cos_sin_into."""
     x = np.asarray(theta, dtype=float)
     with np.errstate(invalid="ignore", over="ignore"):  # (a NaN, an infinity or a huge angle: replaced below)
         k = np.rint(x * TWO_OVER_PI)

@@ -291,3 +291,26 @@ def test_a_ctrl_c_while_the_candump_log_is_written_is_raised_after_the_batch(tmp
     log.stop()  # once
     back = list(can.LogReader(str(tmp_path / name)))
     assert [m.data[0] for m in back] == list(range(100))
+
+
+def test_a_candump_write_that_fails_keeps_its_frames_and_the_log_is_still_closed(tmp_path):
+    from rins.link.hil.canlog import CanLog
+
+    log = CanLog(tmp_path / "can.log.gz", flush_every=10)
+    real, calls = log._logger, []
+
+    def failing_once(msg):
+        calls.append(msg)
+        if len(calls) == 4:
+            raise OSError(28, "No space left on device")
+        real(msg)
+
+    log._logger = failing_once
+    with pytest.raises(OSError):
+        for k in range(10):
+            log(can.Message(arbitration_id=0x200, data=bytes([k]), timestamp=float(k)))
+    log._logger = real
+    log(can.Message(arbitration_id=0x200, data=bytes([10]), timestamp=10.0))
+    log.stop()
+    # the frame whose write failed and those after it were kept and written, in order
+    assert [m.data[0] for m in can.LogReader(str(tmp_path / "can.log.gz"))] == list(range(11))

@@ -294,18 +294,20 @@ def test_chunking_threads_and_recycling_do_not_change_a_bit(trajectory):
 def test_thread_choice_tries_both_ways_keeps_the_faster_and_probes_the_other():
     choice = ThreadChoice(probe_every=4, memory=3)
     ways = []
-    for _ in range(12):
+    for k in range(13):
         way = choice.next()
         ways.append(way)
-        choice.record(way, 1.0 if way else 2.0)  # two threads twice as fast
-    # each way once (two threads first), then the faster, and the other every fourth chunk
-    assert ways == [True, False, True, False, True, True, True, False, True, True, True, False]
-    assert choice.faster() is True
+        choice.record(way, 100.0 if k == 0 else 1.0 if way else 2.0)  # two threads twice as fast
+    # the first chunk (the kernels' loading, however slow) not counted; then each way once (two
+    # threads first), then the faster, and the other every fourth chunk asked (the 4th, 8th, 12th)
+    assert ways == [True, True, False, False, True, True, True, False, True, True, True, False, True]
+    assert choice.two_threads_faster() is True
+    assert choice.chunks == {True: 9, False: 4}
     # one thread becomes the faster: a median of three needs two slow chunks of the other way
     for _ in range(40):
         way = choice.next()
         choice.record(way, 5.0 if way else 2.0)
-    assert choice.faster() is False
+    assert choice.two_threads_faster() is False
     assert [choice.next() for _ in range(4)].count(True) == 1  # the probe
     with pytest.raises(ValueError, match="probe_every"):
         ThreadChoice(probe_every=1)

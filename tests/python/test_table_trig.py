@@ -24,7 +24,7 @@ CONSTANTS = ("PIO2_1", "PIO2_2", "PIO2_3", "PIO2_4", "TWO_OVER_PI") + tuple(f"SI
 def compiled(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     theta = np.ascontiguousarray(theta, dtype=float)
     c, s = np.empty_like(theta), np.empty_like(theta)
-    kernels.table_cos_sin(theta, c, s)
+    kernels.table_cos_sin_into(theta, c, s)
     return c, s
 
 
@@ -44,7 +44,10 @@ def test_the_constants_are_the_firmwares():
         literal = re.search(rf"#define {name} (-?0x[0-9a-f.]+p[+-]\d+)", c_file)
         assert literal is not None, name
         assert getattr(kernels, name) == float.fromhex(literal.group(1)), name
-    # the reduction is exact while |k| < 2^21 (k PIO2_i has at most 53 bits)
+    # the reduction is exact while |k| < 2^21: PIO2_1..3 have at most 32 significant bits, so k PIO2_i
+    # has at most 53
+    for name in ("PIO2_1", "PIO2_2", "PIO2_3"):
+        assert (math.frexp(getattr(kernels, name))[0] * 2**32).is_integer(), name
     assert kernels.TABLE_TRIG_LIMIT_RAD * kernels.TWO_OVER_PI < 2**21
 
 

@@ -63,19 +63,30 @@ class CanLog(can.Listener):
             self.flush()
 
     def flush(self) -> None:
-        """Writes the messages kept so far."""
+        """Writes the messages kept so far (those a write error left are
+        kept, in order, for the next try)."""
         with _SigintHeldOff():
-            pending, self._pending = self._pending, []
+            self._write_pending()
+
+    def _write_pending(self) -> None:
+        pending, self._pending = self._pending, []
+        written = 0
+        try:
             for msg in pending:
                 self._logger(msg)
+                written += 1
+        finally:
+            if written < len(pending):
+                self._pending = pending[written:] + self._pending
 
     def stop(self) -> None:
-        """Writes what is left and closes the log (once)."""
+        """Writes what is left and closes the log (once; closed even if a
+        write fails, whose error is raised then)."""
         if self._stopped:
             return
+        self._stopped = True
         with _SigintHeldOff():
-            self._stopped = True
-            pending, self._pending = self._pending, []
-            for msg in pending:
-                self._logger(msg)
-            self._logger.stop()
+            try:
+                self._write_pending()
+            finally:
+                self._logger.stop()

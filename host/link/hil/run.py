@@ -379,16 +379,18 @@ class HilRun:
         if self._closed:
             return
         self._closed = True
-        self.device.close()
-        if self.logger is not None:
-            self.logger.stop()
-        if self.monitor is not None:
-            time.sleep(0.1)  # the last telemetry datagrams
-            if self.recorder is not None:
-                self.recorder.feed(self.monitor.take())
-            if self.tlog is not None:
-                self.tlog.add(self.monitor.take_from_gcs())  # the ground station's side, after the firmware's
-            self.monitor.close()
+        try:
+            self.device.close()
+            if self.logger is not None:
+                self.logger.stop()  # (a Ctrl-C held off while it writes is raised here: the monitor is still closed)
+        finally:
+            if self.monitor is not None:
+                time.sleep(0.1)  # the last telemetry datagrams
+                if self.recorder is not None:
+                    self.recorder.feed(self.monitor.take())
+                if self.tlog is not None:
+                    self.tlog.add(self.monitor.take_from_gcs())  # the ground station's side, after the firmware's
+                self.monitor.close()
 
     def _check_device(self, when: str) -> None:
         code = self.device.exit_code()
