@@ -10,7 +10,6 @@ core's field name and allowed range (rins_status_field / rins_status_range).
 from __future__ import annotations
 
 import ctypes
-import fcntl
 import functools
 import os
 import shutil
@@ -19,6 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from .build_lock import make_lock
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
@@ -258,8 +259,8 @@ def stale_because(library: Path, root: Path = REPO_ROOT) -> str | None:
 
 def ensure_library(path: Path | None = None, root: Path = REPO_ROOT) -> Path:
     """The library, rebuilt first when it is missing or stale: `make lib` when
-    this is a checkout with a Makefile and make is on the PATH (under a lock,
-    so that several processes do not build it at once), else
+    this is a checkout with a Makefile and make is on the PATH (under the
+    build lock, build_lock.py: one make at a time in the checkout), else
     LibraryUnavailable.  $RINS_LIB names a library used as it is."""
     path = library_path() if path is None else path
     if "RINS_LIB" in os.environ and path == library_path():
@@ -274,8 +275,7 @@ def ensure_library(path: Path | None = None, root: Path = REPO_ROOT) -> Path:
         raise LibraryUnavailable(f"{reason} and cannot be rebuilt here (no {'Makefile' if make else 'make'}): "
                                  "run 'make lib'")
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.parent / ".librins.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
+    with make_lock(root):
         if stale_because(path, root) is not None:  # another process may have built it meanwhile
             done = subprocess.run([make, "-s", "-C", str(root), "lib"], capture_output=True, text=True)
             if done.returncode != 0:

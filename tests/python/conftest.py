@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import os
-import subprocess
 from pathlib import Path
 
 import pytest
+
+from rins.build_lock import run_make
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -19,7 +20,7 @@ def repo() -> Path:
 @pytest.fixture(scope="session", autouse=True)
 def core_library() -> Path:
     """Builds build/librins.so if this checkout lacks it (make is idempotent)."""
-    subprocess.run(["make", "-s", "-C", str(REPO), "lib"], check=True, capture_output=True)
+    run_make(REPO, "lib", check=True, capture_output=True)
     return REPO / "build" / "librins.so"
 
 

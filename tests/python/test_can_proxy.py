@@ -7,13 +7,13 @@ foreign frame counted (the counts checked against the proxy's own)."""
 from __future__ import annotations
 
 import re
-import subprocess
 from pathlib import Path
 
 import can
 import pytest
 from test_hil import assert_bit_identical_to_sil
 
+from rins.build_lock import run_make
 from rins.link.can_proxy import MODES, CannelloniBuffer, mode_named
 from rins.link.hil import HilOptions, run_hil
 from rins.link.hil.config import REORDER_CAPACITY
@@ -24,7 +24,7 @@ REPO = Path(__file__).resolve().parents[2]
 
 @pytest.fixture(scope="module", autouse=True)
 def firmware_built():
-    subprocess.run(["make", "-s", "-C", str(REPO), "build/rins-fw"], check=True, capture_output=True)
+    run_make(REPO, "build/rins-fw", check=True, capture_output=True)
 
 
 def fd(fid: int, n: int, tag: int = 0) -> can.Message:

@@ -27,6 +27,7 @@ import can
 import cantools
 import pytest
 
+from rins.build_lock import run_make
 from rins.link import dbc
 from rins.link.dbc import FastCodec, MalformedFrame, UnknownFrame, UnsupportedMessage
 
@@ -199,8 +200,7 @@ def test_physical_encode_rounds_like_cantools(name: str) -> None:
 @pytest.fixture(scope="module")
 def tool() -> Path:
     """build/dbc-roundtrip, (re)built by make so it always matches the DBC."""
-    r = subprocess.run(["make", "-s", "build/dbc-roundtrip"], cwd=REPO,
-                       capture_output=True, text=True, timeout=300)
+    r = run_make(REPO, "build/dbc-roundtrip", capture_output=True, text=True, timeout=300)
     if r.returncode != 0 or not TOOL.exists():
         pytest.fail(f"make -s build/dbc-roundtrip failed ({r.returncode}):\n{r.stdout}\n{r.stderr}")
     return TOOL

@@ -15,6 +15,7 @@ from pathlib import Path
 import can
 import pytest
 
+from rins.build_lock import run_make
 from rins.link import dbc
 from rins.link.hil.bus import free_udp_port
 
@@ -25,7 +26,7 @@ CODEC = dbc.codec()
 
 @pytest.fixture(scope="module", autouse=True)
 def firmware_built():
-    subprocess.run(["make", "-s", "-C", str(REPO), "build/rins-fw"], check=True, capture_output=True)
+    run_make(REPO, "build/rins-fw", check=True, capture_output=True)
 
 
 def can_spec(peer_port: int) -> str:

@@ -19,6 +19,7 @@ from sil_support import TELEMETRY_EVERY, paper, sil_telemetry
 
 from rins import core
 from rins.analysis.alignment import summarise_alignment
+from rins.build_lock import run_make
 from rins.calib import calfile
 from rins.link.hil import HilOptions, parse_injection, run_hil
 from rins.link.mavlink_monitor import MavlinkMonitor
@@ -33,7 +34,7 @@ FW = REPO / "build" / "rins-fw"
 
 @pytest.fixture(scope="module", autouse=True)
 def firmware_built():
-    subprocess.run(["make", "-s", "-C", str(REPO), "build/rins-fw"], check=True, capture_output=True)
+    run_make(REPO, "build/rins-fw", check=True, capture_output=True)
 
 
 def assert_bit_identical_to_sil(r, s: sc.Scenario, sil: dict[int, np.void] | None = None) -> None:

@@ -21,6 +21,7 @@ import pandas as pd
 import pytest
 from pymavlink import mavutil
 
+from rins.build_lock import run_make
 from rins.io import vocabulary
 from rins.link import dbc
 from rins.link.hil import HilError, HilOptions, HilRun, TelemetryRecorder
@@ -33,7 +34,7 @@ TABLES = ("navigation", "truth", "errors")
 
 @pytest.fixture(scope="module", autouse=True)
 def firmware_built():
-    subprocess.run(["make", "-s", "-C", str(REPO), "build/rins-fw"], check=True, capture_output=True)
+    run_make(REPO, "build/rins-fw", check=True, capture_output=True)
 
 
 def rins(*args, timeout: float = 300) -> subprocess.CompletedProcess:

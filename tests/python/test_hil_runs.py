@@ -15,6 +15,7 @@ import can
 import pytest
 
 from rins.analysis.hil_memory import growth_mb_per_h, hil_memory
+from rins.build_lock import run_make
 from rins.link.hil.bus import free_udp_port
 
 REPO = Path(__file__).resolve().parents[2]
@@ -23,7 +24,7 @@ FW = REPO / "build" / "rins-fw"
 
 @pytest.fixture(scope="module", autouse=True)
 def firmware_built():
-    subprocess.run(["make", "-s", "-C", str(REPO), "build/rins-fw"], check=True, capture_output=True)
+    run_make(REPO, "build/rins-fw", check=True, capture_output=True)
 
 
 def rins(*args, **kwargs) -> subprocess.CompletedProcess:

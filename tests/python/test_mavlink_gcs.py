@@ -23,6 +23,8 @@ from mavproxy_support import Console
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
+from rins.build_lock import run_make
+
 REPO = Path(__file__).resolve().parents[2]
 FW = REPO / "build" / "rins-fw"
 BIN = Path(sys.executable).parent
@@ -31,7 +33,7 @@ MAV_CMD_USER_1 = 31010
 
 @pytest.fixture(scope="module", autouse=True)
 def firmware_built():
-    subprocess.run(["make", "-s", "-C", str(REPO), "build/rins-fw"], check=True, capture_output=True)
+    run_make(REPO, "build/rins-fw", check=True, capture_output=True)
 
 
 def free_port() -> int:

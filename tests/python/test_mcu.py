@@ -23,6 +23,7 @@ from pymavlink import mavutil
 from sil_support import paper
 
 from rins import core
+from rins.build_lock import run_make
 from rins.link.hil import HilOptions, parse_injection, run_hil
 from rins.link.hil.config import firmware_config_text
 from rins.link.targets import mcu
@@ -35,10 +36,7 @@ pytestmark = pytest.mark.mcu
 
 @pytest.fixture(scope="module", autouse=True)
 def image_built():
-    import subprocess
-
-    subprocess.run(["make", "-s", "-C", str(REPO), "build/mcu/rins-fw-m7.elf", "build/rins-fw"], check=True,
-                   capture_output=True)
+    run_make(REPO, "build/mcu/rins-fw-m7.elf", "build/rins-fw", check=True, capture_output=True)
     missing = mcu.qemu_available()
     assert missing is None, missing
 

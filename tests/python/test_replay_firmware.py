@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from rins.build_lock import run_make
 from rins.io.navigation import NavStates, navigation_table
 from rins.sim import scenario as sc
 from rins.sim.simulation import Simulation
@@ -38,7 +39,7 @@ MAVLINK_STEP = {"lat_deg": 1e-7, "lon_deg": 1e-7, "height_m": 1e-3, "ve_mps": 0.
 
 @pytest.fixture(scope="module", autouse=True)
 def firmware_built():
-    subprocess.run(["make", "-s", "-C", str(REPO), "build/rins-fw"], check=True, capture_output=True)
+    run_make(REPO, "build/rins-fw", check=True, capture_output=True)
 
 
 def rins(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
