@@ -45,7 +45,6 @@ from . import earth, kernels
 from .installation import measurement_matrix
 from .rng import Sfc64Stream
 from .scenario import Scenario, TriadConfig
-from .table_trig import table_cos_sin
 from .trajectory import Trajectory, TruthState
 
 # Gauss-Legendre nodes and weights on [0, 1]
@@ -204,7 +203,9 @@ def moving_increments(
     steady = bool(np.all(accel == 0.0)) and bool(np.all(omega_prev == omega_prev[0]))
     # (a == 0 makes the acceleration term exactly 0.0: the same bits either way)
     table_turn = omega_prev * step_s if steady else omega_prev * step_s + 0.5 * accel * step_s * step_s
-    c0, s0 = table_cos_sin(theta_prev)
+    theta_prev = np.ascontiguousarray(theta_prev, dtype=float)
+    c0, s0 = np.empty_like(theta_prev), np.empty_like(theta_prev)
+    kernels.table_cos_sin_into(theta_prev, c0, s0)  # (the numpy twin, table_trig.py, is the reference's: 26x slower)
     node_cs = []
     for x in _GL_X:
         tau = x * step_s

@@ -127,8 +127,8 @@ def scheme_accelerations(head, period, first_step, out):
 # within 1), which at the 1e-8 rad of a gyro lsb is nothing.  k PIO2_i is
 # exact for |k| < 2^21 (i = 1..3), so beyond TABLE_TRIG_LIMIT_RAD (a table
 # turning 24 h at 5.5 rev/s) and for a NaN the library's functions are used.
-# table_trig.py has the same operations in numpy (the reference's, and the
-# moving vehicle's), bit for bit.
+# table_trig.py has the same operations in numpy (the reference's), bit for
+# bit.
 
 PIO2_1 = float.fromhex("0x1.921fb54400000p+0")
 PIO2_2 = float.fromhex("0x1.0b4611a600000p-34")

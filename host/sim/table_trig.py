@@ -1,7 +1,7 @@
 """cos and sin of the turntable angle, in numpy: the same operations as
 kernels.table_cos_sin_into (the simulator's own functions, not the C library's:
-see kernels.py), element by element, so that the numpy reference and the
-moving vehicle's increments give the compiled kernels' bits."""
+see kernels.py), element by element: the numpy reference's, held to the
+compiled kernel's bits (the simulator itself calls the kernel)."""
 
 from __future__ import annotations
 
